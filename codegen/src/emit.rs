@@ -534,12 +534,24 @@ fn preamble(rig: &Rig, source: &str) -> TokenStream {
     }
 }
 
+/// `combine(…combine(a, b)…)` over `terms` as a balanced tree: short dependency chains.
+fn balanced(terms: &[TokenStream], combine: &dyn Fn(TokenStream, TokenStream) -> TokenStream) -> TokenStream {
+    match terms {
+        [one] => one.clone(),
+        _ => {
+            let (left, right) = terms.split_at(terms.len() / 2);
+            combine(balanced(left, combine), balanced(right, combine))
+        }
+    }
+}
+
 /// `solve_transposed(J, b)`: Jᵀ·x = b by Gaussian elimination with partial pivoting, unrolled.
 /// Rows of the augmented matrix are `[f64; 7]` locals with constant indices, so they live in
 /// registers and a pivot swap is a swap of locals.
 fn solve_transposed() -> TokenStream {
     let rows: Vec<Ident> = (0..6usize).map(|i| format_ident!("row_{}", i)).collect();
     let inverse: Vec<Ident> = (0..6usize).map(|k| format_ident!("inverse_pivot_{}", k)).collect();
+    let pivots: Vec<Ident> = (0..6usize).map(|k| format_ident!("pivot_{}", k)).collect();
     let mut body = TokenStream::new();
     for (i, row) in rows.iter().enumerate() {
         let i = Literal::usize_unsuffixed(i);
@@ -549,11 +561,6 @@ fn solve_transposed() -> TokenStream {
         });
         body.extend(quote!(let mut #row = [#(#entries,)* b[#i]];));
     }
-    let all = (0..6).flat_map(|i| (0..6).map(move |j| (i, j))).map(|(i, j)| {
-        let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
-        quote!(.max(jacobian[#i][#j].abs()))
-    });
-    body.extend(quote!(let tolerance = 1e-12 * 0.0f64 #(#all)*;));
     for k in 0..6 {
         let pivot_row = &rows[k];
         let kk = Literal::usize_unsuffixed(k);
@@ -564,12 +571,10 @@ fn solve_transposed() -> TokenStream {
                 }
             });
         }
-        let inv = &inverse[k];
+        let (inv, pivot) = (&inverse[k], &pivots[k]);
         body.extend(quote! {
-            if !(#pivot_row[#kk].abs() > tolerance) {
-                return None;
-            }
-            let #inv = 1.0 / #pivot_row[#kk];
+            let #pivot = #pivot_row[#kk];
+            let #inv = 1.0 / #pivot;
         });
         for row in &rows[k + 1..] {
             let updates = (k + 1..7).map(|j| {
@@ -591,11 +596,25 @@ fn solve_transposed() -> TokenStream {
         });
         body.extend(quote!(let #x = (#row[6] #(#terms)*) * #inv;));
     }
+    let magnitudes: Vec<TokenStream> = (0..6)
+        .flat_map(|i| (0..6).map(move |j| (i, j)))
+        .map(|(i, j)| {
+            let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
+            quote!(jacobian[#i][#j].abs())
+        })
+        .collect();
+    let largest = balanced(&magnitudes, &|a, b| quote!(#a.max(#b)));
     quote! {
         /// Solves Jᵀ·x = b by Gaussian elimination with partial pivoting; None if J is singular.
+        /// No early exit: a zero pivot only yields non-finite values, which the one final
+        /// check discards, so the elimination stays one block without data-dependent exits.
         #[inline(always)]
         fn solve_transposed(jacobian: &[[f64; 6]; 6], b: &[f64; 6]) -> Option<[f64; 6]> {
             #body
+            let tolerance = 1e-12 * #largest;
+            if !(#((#pivots.abs() > tolerance))&*) {
+                return None;
+            }
             Some([#(#solution),*])
         }
     }

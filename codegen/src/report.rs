@@ -4,7 +4,8 @@ use std::fmt;
 
 use crate::expr::{Expr, Graph, Node};
 
-/// Flops of the emitted `solve_transposed`: 6 divisions, 155 in the elimination, 36 in the back substitution.
+/// Flops of the emitted `solve_transposed`: 6 divisions, 155 in the elimination, 36 in the back substitution
+/// (the singularity test's 36 magnitudes and their maximum are comparisons, not counted).
 pub const SOLVE_FLOPS: usize = 6 + 155 + 36;
 
 /// Counts of the operations that `roots` need, each shared node once.
