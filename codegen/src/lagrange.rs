@@ -1,12 +1,16 @@
 //! The rig's closed-form Lagrange equations, built symbolically.
 //!
-//! `L = K − P` splits into the platform's part, which depends on `(q, q̇)`, and one part per
-//! chain, which depends on the platform only through the universal joint `U_i(q)`: the slider
-//! and the strut are placed by `U_i` alone. The Euler–Lagrange operator commutes with such a
-//! point transformation, so each chain's equations are derived once in the three coordinates
-//! of `U` and pulled back exactly with `∂U_i/∂q`:
+//! `L = K − P` is a sum of parts that each depend on the platform in one of two ways:
 //!
-//! `d/dt ∂L/∂q̇ − ∂L/∂q = E_q[L_platform] + Σ_i (∂U_i/∂q)ᵀ·E_U[L_i] = Q_load + Jᵀ·F`.
+//! - through a point the platform carries: the platform's CoM `C(q)` (its translational energy
+//!   ½m|Ċ|² and its weight), and each chain's universal joint `U_i(q)` (the slider and the strut
+//!   are placed by `U_i` alone). The Euler–Lagrange operator commutes with such a point
+//!   transformation, so each part's equations are derived once in the three coordinates of its
+//!   point and pulled back exactly with `∂p/∂q = [1, e_k × r]` (r the point's offset from O0);
+//! - through the orientation alone: the platform's rotational energy ½ω_bᵀ·I·ω_b about its CoM,
+//!   derived in the Euler angles directly.
+//!
+//! `d/dt ∂L/∂q̇ − ∂L/∂q = E_q[L_rotation] + Σ_points (∂p/∂q)ᵀ·E_p[L_p] = Q_load + Jᵀ·F`.
 //!
 //! Within a chain, L depends on U also through the slider position s(U), the same kind of
 //! transformation again: E_U[L_i] = E_U[L̃_i] + E_s[L̃_i]·∂s/∂U with s and ṡ as symbols of L̃_i.
@@ -55,8 +59,6 @@ pub struct Equations {
     pub chains: Vec<ChainEquations>,
     /// `Q = E_q[L] − Q_load`, so that `Jᵀ·F = Q`.
     pub generalized_force: [Expr; 6],
-    /// The platform's share of `generalized_force` (for reports).
-    pub platform_force: [Expr; 6],
 }
 
 fn symbols<const N: usize>(g: &mut Graph, names: [&str; N], suffix: &str) -> [Expr; N] {
@@ -114,61 +116,92 @@ pub fn derive(rig: &Rig) -> Equations {
         g.sum(parts)
     });
     let omega_dot = omega.map(|c| d_dt_q.apply(&mut g, c));
-    let placement = Placement { o0, rotation, axes, omega };
-    let platform_force = platform_equations(&mut g, &inputs, &placement, &gravity, &mut d_dt_q);
-    let mut generalized_force = platform_force;
+    let motion = PlatformMotion {
+        rotation,
+        linear_velocity: [inputs.q_dot[0], inputs.q_dot[1], inputs.q_dot[2]],
+        linear_acceleration: [inputs.q_ddot[0], inputs.q_ddot[1], inputs.q_ddot[2]],
+        omega,
+        omega_dot,
+    };
+    let mut generalized_force = rotation_equations(&mut g, &inputs, &axes, &mut d_dt_q);
+    // Forces the carried points need, and their moments about O0, summed and projected once.
     let zero = g.zero();
-    let (mut joint_forces, mut joint_moments) = ([zero; 3], [zero; 3]);
-    let Placement { o0, rotation, .. } = placement;
-    let linear_velocity = [inputs.q_dot[0], inputs.q_dot[1], inputs.q_dot[2]];
-    let linear_acceleration = [inputs.q_ddot[0], inputs.q_ddot[1], inputs.q_ddot[2]];
+    let (mut point_forces, mut point_moments) = ([zero; 3], [zero; 3]);
+    let mut pull_back = |g: &mut Graph, point: &CarriedPoint, force: &Vec3| {
+        let moment = vector::cross(g, &point.offset, force);
+        point_forces = vector::add(g, &point_forces, force);
+        point_moments = vector::add(g, &point_moments, &moment);
+    };
+    let point_space = PointSpace::new(&mut g);
 
-    let chain_space = ChainSpace::new(&mut g);
+    // The platform's CoM: L_C = ½m|Ċ|² + m·g·C.
+    let [mass, cx, cy, cz, ..] = inputs.platform;
+    let com = motion.carry(&mut g, &o0, &[cx, cy, cz]);
+    let com_force = point_space.com_force(&mut g, mass, &gravity);
+    let mut at_com = point_space.at(&g, &com);
+    let com_force = com_force.map(|e| at_com.apply(&mut g, e));
+    pull_back(&mut g, &com, &com_force);
+
     let mut chains = Vec::with_capacity(6);
     for chain in &rig.chains {
         let joint = vector::constant(&mut g, &chain.joint);
-        let r = vector::mat_vec(&mut g, &rotation, &joint);
-        let u = vector::add(&mut g, &o0, &r);
-        // Rigid-body velocity and acceleration of U: U̇ = ẋ + ω×r, Ü = ẍ + ω̇×r + ω×(ω×r).
-        let swirl = vector::cross(&mut g, &omega, &r);
-        let u_dot = vector::add(&mut g, &linear_velocity, &swirl);
-        let tangential = vector::cross(&mut g, &omega_dot, &r);
-        let centripetal = vector::cross(&mut g, &omega, &swirl);
-        let relative = vector::add(&mut g, &tangential, &centripetal);
-        let u_ddot = vector::add(&mut g, &linear_acceleration, &relative);
-
-        let local = chain_space.derive(&mut g, rig, chain);
-        let mut at_joint = Substitution::new(
-            &g,
-            chain_space
-                .u
-                .into_iter()
-                .zip(u)
-                .chain(chain_space.u_dot.into_iter().zip(u_dot))
-                .chain(chain_space.u_ddot.into_iter().zip(u_ddot)),
-        );
+        let point = motion.carry(&mut g, &o0, &joint);
+        let local = point_space.chain(&mut g, rig, chain);
+        let mut at_joint = point_space.at(&g, &point);
         let mut bind = |e: Expr| at_joint.apply(&mut g, e);
         let (discriminant, root, s, s_dot, s_ddot) =
             (bind(local.discriminant), bind(local.root), bind(local.s), bind(local.s_dot), bind(local.s_ddot));
         let gradient = local.s_gradient.map(&mut bind);
         let joint_force = local.joint_force.map(&mut bind);
         // J_i = ∂s/∂U·∂U/∂q with ∂U/∂x = 1 and ∂U/∂θ_k = e_k × r: (e_k × r)·∇s = e_k·(r × ∇s).
-        let lever = vector::cross(&mut g, &r, &gradient);
+        let lever = vector::cross(&mut g, &point.offset, &gradient);
         let jacobian_row =
             std::array::from_fn(|j| if j < 3 { gradient[j] } else { vector::dot(&mut g, &euler_axes[j - 3], &lever) });
-        // (∂U/∂q)ᵀ·F: ∂U/∂x = 1 and ∂U/∂θ_k = e_k × r, so sum the forces and their moments
-        // about O0 over the chains and project once.
-        let moment = vector::cross(&mut g, &r, &joint_force);
-        joint_forces = vector::add(&mut g, &joint_forces, &joint_force);
-        joint_moments = vector::add(&mut g, &joint_moments, &moment);
+        pull_back(&mut g, &point, &joint_force);
         chains.push(ChainEquations { discriminant, root, s, s_dot, s_ddot, jacobian_row });
     }
+    // (∂p/∂q)ᵀ·F: ∂p/∂x = 1 and ∂p/∂θ_k = e_k × r, so (e_k × r)·F = e_k·(r × F).
     for k in 0..3 {
-        generalized_force[k] = g.add(generalized_force[k], joint_forces[k]);
-        let projected = vector::dot(&mut g, &euler_axes[k], &joint_moments);
+        generalized_force[k] = g.add(generalized_force[k], point_forces[k]);
+        let projected = vector::dot(&mut g, &euler_axes[k], &point_moments);
         generalized_force[3 + k] = g.add(generalized_force[3 + k], projected);
     }
-    Equations { graph: g, inputs, chains, generalized_force, platform_force }
+    let generalized_load = generalized_load(&mut g, &inputs, &motion, &axes);
+    let generalized_force = std::array::from_fn(|k| g.sub(generalized_force[k], generalized_load[k]));
+    Equations { graph: g, inputs, chains, generalized_force }
+}
+
+/// The platform's rotation and rates (base axes).
+struct PlatformMotion {
+    rotation: Mat3,
+    linear_velocity: Vec3,
+    linear_acceleration: Vec3,
+    omega: Vec3,
+    omega_dot: Vec3,
+}
+
+/// A point the platform carries: its offset r = R·p from O0 (base axes), position, velocity and
+/// acceleration.
+struct CarriedPoint {
+    offset: Vec3,
+    position: Vec3,
+    velocity: Vec3,
+    acceleration: Vec3,
+}
+
+impl PlatformMotion {
+    /// The point at `p` (platform axes): ṗ = ẋ + ω×r, p̈ = ẍ + ω̇×r + ω×(ω×r).
+    fn carry(&self, g: &mut Graph, o0: &Vec3, p: &Vec3) -> CarriedPoint {
+        let offset = vector::mat_vec(g, &self.rotation, p);
+        let position = vector::add(g, o0, &offset);
+        let swirl = vector::cross(g, &self.omega, &offset);
+        let velocity = vector::add(g, &self.linear_velocity, &swirl);
+        let tangential = vector::cross(g, &self.omega_dot, &offset);
+        let centripetal = vector::cross(g, &self.omega, &swirl);
+        let relative = vector::add(g, &tangential, &centripetal);
+        let acceleration = vector::add(g, &self.linear_acceleration, &relative);
+        CarriedPoint { offset, position, velocity, acceleration }
+    }
 }
 
 /// The base-axis directions of the three Euler rotations, the columns of E in ω = E·θ̇:
@@ -179,98 +212,58 @@ fn base_euler_axes(g: &mut Graph, axes: &[Mat3]) -> [Vec3; 3] {
     [[rz_ry[0][0], rz_ry[1][0], rz_ry[2][0]], [axes[2][0][1], axes[2][1][1], zero], [zero, zero, one]]
 }
 
-/// The platform's `E_q[L_platform] − Q_load`.
-/// Where the platform is: O0, R, its three factors Rx, Ry, Rz, and ω (base axes).
-struct Placement {
-    o0: Vec3,
-    rotation: Mat3,
-    axes: Vec<Mat3>,
-    omega: Vec3,
-}
-
-fn platform_equations(
-    g: &mut Graph,
-    inputs: &Inputs,
-    placement: &Placement,
-    gravity: &Vec3,
-    d_dt: &mut Derivative,
-) -> [Expr; 6] {
-    let Placement { o0, rotation, axes, omega } = placement;
-    let [mass, cx, cy, cz, ixx, iyy, izz, ixy, ixz, iyz] = inputs.platform;
-    let com = [cx, cy, cz];
-    let inertia = [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]];
-    let qd = inputs.q_dot;
-    let linear_velocity = [qd[0], qd[1], qd[2]];
-    let angle_rates = [qd[3], qd[4], qd[5]];
-    // ω_b = E_b·θ̇ with the columns x, Rxᵀ·y, Rxᵀ·Ryᵀ·z (body axes); R·E_b = E (base axes).
+/// ω_b = E_b·θ̇ (body axes), E_b's columns x, Rxᵀ·y, Rxᵀ·Ryᵀ·z; R·E_b = E.
+fn body_omega(g: &mut Graph, axes: &[Mat3], angle_rates: [Expr; 3]) -> Vec3 {
     let (zero, one) = (g.zero(), g.one());
     let roll_t = vector::transpose(&axes[0]);
     let pitch_axis_body = vector::mat_vec(g, &roll_t, &[zero, one, zero]);
     let yaw_in_roll = vector::mat_vec(g, &vector::transpose(&axes[1]), &[zero, zero, one]);
     let yaw_axis_body = vector::mat_vec(g, &roll_t, &yaw_in_roll);
     let body_axes = [[one, zero, zero], pitch_axis_body, yaw_axis_body];
-
-    // K = ½m|ẋ|² + m·ω·(R·c × ẋ) + ½ω_bᵀ·I_O·ω_b, I_O = I + m(|c|²·1 − c·cᵀ) the inertia
-    // about O0 (from |ẋ + ω × R·c|² and |R·v| = |v|).
-    let r_com = vector::mat_vec(g, rotation, &com);
-    let c2 = vector::dot(g, &com, &com);
-    let inertia_origin: Mat3 = std::array::from_fn(|i| {
-        std::array::from_fn(|j| {
-            let cc = g.mul(com[i], com[j]);
-            let shift = if i == j { g.sub(c2, cc) } else { g.neg(cc) };
-            let shift = g.mul(mass, shift);
-            g.add(inertia[i][j], shift)
-        })
-    });
-    let omega_body: Vec3 = std::array::from_fn(|i| {
+    std::array::from_fn(|i| {
         let parts: Vec<Expr> = (0..3).map(|k| g.mul(body_axes[k][i], angle_rates[k])).collect();
         g.sum(parts)
-    });
-    let speed2 = vector::dot(g, &linear_velocity, &linear_velocity);
+    })
+}
+
+/// `E_q` of the platform's rotational energy about its CoM, ½ω_bᵀ·I·ω_b (I in platform axes).
+fn rotation_equations(g: &mut Graph, inputs: &Inputs, axes: &[Mat3], d_dt: &mut Derivative) -> [Expr; 6] {
+    let [_, _, _, _, ixx, iyy, izz, ixy, ixz, iyz] = inputs.platform;
+    let inertia = [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]];
+    let qd = inputs.q_dot;
+    let omega_body = body_omega(g, axes, [qd[3], qd[4], qd[5]]);
+    // Term by term: each product of two rates once.
     let half = g.constant(0.5);
-    let half_mass = g.mul(half, mass);
-    let translational = g.mul(half_mass, speed2);
-    let moment_arm = vector::cross(g, &r_com, &linear_velocity);
-    let coupling = vector::dot(g, omega, &moment_arm);
-    let coupling = g.mul(mass, coupling);
-    // ½ω_bᵀ·I_O·ω_b term by term: each product of two rates once.
-    let mut rotational_terms = Vec::new();
+    let mut terms = Vec::new();
     for i in 0..3 {
         for j in i..3 {
             let rates = g.mul(omega_body[i], omega_body[j]);
-            let weight = if i == j { g.mul(half, inertia_origin[i][i]) } else { inertia_origin[i][j] };
-            rotational_terms.push(g.mul(weight, rates));
+            let weight = if i == j { g.mul(half, inertia[i][i]) } else { inertia[i][j] };
+            terms.push(g.mul(weight, rates));
         }
     }
-    let rotational = g.sum(rotational_terms);
-    let kinetic = g.sum([translational, coupling, rotational]);
-    // P = −m·g·(O0 + R·c).
-    let com_position = vector::add(g, o0, &r_com);
-    let height = vector::dot(g, gravity, &com_position);
-    let potential = g.mul(mass, height);
-    let potential = g.neg(potential);
-    let lagrangian = g.sub(kinetic, potential);
-    let mut equations = euler_lagrange(g, lagrangian, &inputs.q, &inputs.q_dot, d_dt);
-
-    // The load's power (R·f)·ẋ + m·ω_b; its q̇-gradient is the generalized load.
-    let force = [inputs.load[0], inputs.load[1], inputs.load[2]];
-    let moment = [inputs.load[3], inputs.load[4], inputs.load[5]];
-    let force_base = vector::mat_vec(g, rotation, &force);
-    let force_power = vector::dot(g, &force_base, &linear_velocity);
-    let moment_power = vector::dot(g, &moment, &omega_body);
-    let power = g.add(force_power, moment_power);
-    for (j, equation) in equations.iter_mut().enumerate() {
-        let generalized_load = Derivative::partial(g, qd[j]).apply(g, power);
-        *equation = g.sub(*equation, generalized_load);
-    }
-    equations
+    let kinetic = g.sum(terms);
+    euler_lagrange(g, kinetic, &inputs.q, &inputs.q_dot, d_dt)
 }
 
-/// Symbols of one chain's own coordinates: the universal joint U, its rate and acceleration.
-struct ChainSpace {
-    u: Vec3,
-    u_dot: Vec3,
-    u_ddot: Vec3,
+/// The generalized load: the q̇-gradient of the load's power (R·f)·ẋ + m·ω_b.
+fn generalized_load(g: &mut Graph, inputs: &Inputs, motion: &PlatformMotion, axes: &[Mat3]) -> [Expr; 6] {
+    let qd = inputs.q_dot;
+    let force = [inputs.load[0], inputs.load[1], inputs.load[2]];
+    let moment = [inputs.load[3], inputs.load[4], inputs.load[5]];
+    let force_base = vector::mat_vec(g, &motion.rotation, &force);
+    let force_power = vector::dot(g, &force_base, &motion.linear_velocity);
+    let omega_body = body_omega(g, axes, [qd[3], qd[4], qd[5]]);
+    let moment_power = vector::dot(g, &moment, &omega_body);
+    let power = g.add(force_power, moment_power);
+    std::array::from_fn(|j| Derivative::partial(g, qd[j]).apply(g, power))
+}
+
+/// Symbols of a point's own coordinates: p, its rate and acceleration.
+struct PointSpace {
+    p: Vec3,
+    p_dot: Vec3,
+    p_ddot: Vec3,
 }
 
 /// One chain's results in `U` coordinates.
@@ -286,22 +279,50 @@ struct ChainLocal {
     joint_force: Vec3,
 }
 
-impl ChainSpace {
-    fn new(g: &mut Graph) -> ChainSpace {
-        ChainSpace {
-            u: symbols(g, ["joint_x", "joint_y", "joint_z"], ""),
-            u_dot: symbols(g, ["joint_x", "joint_y", "joint_z"], "_dot"),
-            u_ddot: symbols(g, ["joint_x", "joint_y", "joint_z"], "_ddot"),
+impl PointSpace {
+    fn new(g: &mut Graph) -> PointSpace {
+        PointSpace {
+            p: symbols(g, ["point_x", "point_y", "point_z"], ""),
+            p_dot: symbols(g, ["point_x", "point_y", "point_z"], "_dot"),
+            p_ddot: symbols(g, ["point_x", "point_y", "point_z"], "_ddot"),
         }
     }
 
-    fn derive(&self, g: &mut Graph, rig: &Rig, chain: &psu6_model::Chain) -> ChainLocal {
+    /// d/dt in point coordinates, with `extra` seeds.
+    fn d_dt(&self, g: &Graph, extra: impl IntoIterator<Item = (Expr, Expr)>) -> Derivative {
+        let seeds = self.p.into_iter().zip(self.p_dot).chain(self.p_dot.into_iter().zip(self.p_ddot));
+        Derivative::with_seeds(g, seeds.chain(extra))
+    }
+
+    /// The substitution of the carried point `point` for the point symbols.
+    fn at(&self, g: &Graph, point: &CarriedPoint) -> Substitution {
+        let pairs = self.p.into_iter().zip(point.position);
+        let pairs = pairs.chain(self.p_dot.into_iter().zip(point.velocity));
+        Substitution::new(g, pairs.chain(self.p_ddot.into_iter().zip(point.acceleration)))
+    }
+
+    /// `E_C` of the CoM's Lagrangian ½m|Ċ|² + m·g·C: the force the platform's mass needs at C.
+    fn com_force(&self, g: &mut Graph, mass: Expr, gravity: &Vec3) -> Vec3 {
+        let speed2 = vector::dot(g, &self.p_dot, &self.p_dot);
+        let half_mass = g.constant(0.5);
+        let half_mass = g.mul(half_mass, mass);
+        let kinetic = g.mul(half_mass, speed2);
+        let height = vector::dot(g, gravity, &self.p);
+        let potential = g.mul(mass, height);
+        let potential = g.neg(potential);
+        let lagrangian = g.sub(kinetic, potential);
+        let mut d_dt = self.d_dt(g, []);
+        euler_lagrange(g, lagrangian, &self.p, &self.p_dot, &mut d_dt)
+    }
+
+    /// One chain's equations in the coordinates of its universal joint U.
+    fn chain(&self, g: &mut Graph, rig: &Rig, chain: &psu6_model::Chain) -> ChainLocal {
         let strut = &rig.strut;
         let rail_point = vector::constant(g, &chain.rail_point);
         let direction = vector::constant(g, &chain.rail_direction);
 
         // Inverse position: w = U − P, s = d·w + branch·√((d·w)² − |w|² + l²).
-        let w = vector::sub(g, &self.u, &rail_point);
+        let w = vector::sub(g, &self.p, &rail_point);
         let along = vector::dot(g, &direction, &w);
         // (d·w)² − |w|² = −|d × w|² for unit d: fewer operations, no cancellation.
         let across = vector::cross(g, &direction, &w);
@@ -312,15 +333,15 @@ impl ChainSpace {
         let branch = g.constant(chain.branch);
         let signed_root = g.mul(branch, root);
         let s = g.add(along, signed_root);
-        let s_gradient: Vec3 = calculus::gradient(g, s, &self.u).try_into().expect("three partials");
-        let s_dot = vector::dot(g, &s_gradient, &self.u_dot);
+        let s_gradient: Vec3 = calculus::gradient(g, s, &self.p).try_into().expect("three partials");
+        let s_dot = vector::dot(g, &s_gradient, &self.p_dot);
         // |n|² = l² differentiated twice, n = U − B = w − s·d: n·(Ü − s̈d) + |ṅ|² = 0, and
         // n·d = d·w − s = −branch·root.
         let along_rail = vector::scale(g, s, &direction);
         let n = vector::sub(g, &w, &along_rail);
         let slide = vector::scale(g, s_dot, &direction);
-        let n_dot = vector::sub(g, &self.u_dot, &slide);
-        let n_u_ddot = vector::dot(g, &n, &self.u_ddot);
+        let n_dot = vector::sub(g, &self.p_dot, &slide);
+        let n_u_ddot = vector::dot(g, &n, &self.p_ddot);
         let n_dot2 = vector::dot(g, &n_dot, &n_dot);
         let numerator = g.add(n_u_ddot, n_dot2);
         let one = g.one();
@@ -342,21 +363,20 @@ impl ChainSpace {
         let b = g.constant(m_strut * f * (1.0 - f) - swing);
         let c = g.constant(0.5 * (m_strut * f * f + swing));
         let sigma_dot2 = g.powi(sigma_dot, 2);
-        let rail_speed = vector::dot(g, &direction, &self.u_dot);
+        let rail_speed = vector::dot(g, &direction, &self.p_dot);
         let sigma_dot_rail_speed = g.mul(sigma_dot, rail_speed);
-        let joint_speed2 = vector::dot(g, &self.u_dot, &self.u_dot);
+        let joint_speed2 = vector::dot(g, &self.p_dot, &self.p_dot);
         let kinetic_terms = [g.mul(a, sigma_dot2), g.mul(b, sigma_dot_rail_speed), g.mul(c, joint_speed2)];
         let kinetic = g.sum(kinetic_terms);
         // P = −m_slider·g·B − m_strut·g·C = −(m_slider + (1−f)m_strut)(g·d)·s − f·m_strut·g·U + const.
         let rail_weight = g.constant(-(m_slider + (1.0 - f) * m_strut) * rig.gravity.dot(&chain.rail_direction));
         let joint_weight = vector::constant(g, &(-f * m_strut * rig.gravity));
         let rail_term = g.mul(rail_weight, sigma);
-        let joint_term = vector::dot(g, &joint_weight, &self.u);
+        let joint_term = vector::dot(g, &joint_weight, &self.p);
         let potential = g.add(rail_term, joint_term);
         let lagrangian = g.sub(kinetic, potential);
-        let seeds = self.u.into_iter().zip(self.u_dot).chain(self.u_dot.into_iter().zip(self.u_ddot));
-        let mut d_dt = Derivative::with_seeds(g, seeds.chain([(sigma, sigma_dot), (sigma_dot, s_ddot)]));
-        let direct = euler_lagrange(g, lagrangian, &self.u, &self.u_dot, &mut d_dt);
+        let mut d_dt = self.d_dt(g, [(sigma, sigma_dot), (sigma_dot, s_ddot)]);
+        let direct = euler_lagrange(g, lagrangian, &self.p, &self.p_dot, &mut d_dt);
         let [along_s] = euler_lagrange(g, lagrangian, &[sigma], &[sigma_dot], &mut d_dt);
         let through_s = vector::scale(g, along_s, &s_gradient);
         let joint_force = vector::add(g, &direct, &through_s);
