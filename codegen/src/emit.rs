@@ -290,27 +290,19 @@ impl Emitter<'_> {
         let reads: Vec<TokenStream> = symbols.iter().map(|e| self.sources[e].clone()).collect();
         let labels: Vec<&String> = symbols.iter().map(|e| &self.labels[e]).collect();
         let (last_label, first_labels) = labels.split_last().expect("every function reads an input");
-        let first_reads = &reads[..reads.len() - 1];
-        // v − v is +0 for every finite v and NaN for ±∞ and NaN: one compare checks them all,
-        // summed as a balanced tree for short dependency chains.
-        fn tree(terms: &[TokenStream]) -> TokenStream {
-            match terms {
-                [one] => one.clone(),
-                _ => {
-                    let (left, right) = terms.split_at(terms.len() / 2);
-                    let (left, right) = (tree(left), tree(right));
-                    // `+` is left-associative: only the right operand needs parentheses.
-                    quote!(#left + (#right))
-                }
-            }
-        }
-        let differences: Vec<TokenStream> = reads.iter().map(|r| quote!(#r - #r)).collect();
-        let probe = tree(&differences);
+        let (last_read, first_reads) = reads.split_last().expect("every function reads an input");
+        // The sum of finite values is finite or overflows to ±∞; a non-finite value makes it ±∞
+        // or NaN. So sum − sum ≠ 0 catches every non-finite input with one compare (and, rarely,
+        // an overflowing sum, which the cold path lets through).
+        let probe = balanced(&reads, &|a, b, single| if single { quote!(#a + #b) } else { quote!(#a + (#b)) });
         quote! {
             let finite_probe = #probe;
-            if finite_probe != 0.0 {
-                let variable = #(if !#first_reads.is_finite() { #first_labels } else)* { #last_label };
-                return Err(PoseError::NonFinite { variable });
+            if finite_probe - finite_probe != 0.0 {
+                let variable = #(if !#first_reads.is_finite() { Some(#first_labels) } else)*
+                    if !#last_read.is_finite() { Some(#last_label) } else { None };
+                if let Some(variable) = variable {
+                    return Err(PoseError::NonFinite { variable });
+                }
             }
         }
     }
@@ -535,12 +527,14 @@ fn preamble(rig: &Rig, source: &str) -> TokenStream {
 }
 
 /// `combine(…combine(a, b)…)` over `terms` as a balanced tree: short dependency chains.
-fn balanced(terms: &[TokenStream], combine: &dyn Fn(TokenStream, TokenStream) -> TokenStream) -> TokenStream {
+/// `combine` is told whether its right operand is a single term (a sum needs parentheses only
+/// around a compound right operand, `+` being left-associative).
+fn balanced(terms: &[TokenStream], combine: &dyn Fn(TokenStream, TokenStream, bool) -> TokenStream) -> TokenStream {
     match terms {
         [one] => one.clone(),
         _ => {
             let (left, right) = terms.split_at(terms.len() / 2);
-            combine(balanced(left, combine), balanced(right, combine))
+            combine(balanced(left, combine), balanced(right, combine), right.len() == 1)
         }
     }
 }
@@ -596,16 +590,11 @@ fn solve_transposed() -> TokenStream {
         });
         body.extend(quote!(let #x = (#row[6] #(#terms)*) * #inv;));
     }
-    let magnitudes: Vec<TokenStream> = (0..6)
-        .flat_map(|i| (0..6).map(move |j| (i, j)))
-        .map(|(i, j)| {
-            let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
-            quote!(jacobian[#i][#j].abs())
-        })
-        .collect();
-    let largest = balanced(&magnitudes, &|a, b| quote!(#a.max(#b)));
+    let magnitudes: Vec<TokenStream> = pivots.iter().map(|p| quote!(#p.abs())).collect();
+    let largest = balanced(&magnitudes, &|a, b, _| quote!(#a.max(#b)));
     quote! {
-        /// Solves Jᵀ·x = b by Gaussian elimination with partial pivoting; None if J is singular.
+        /// Solves Jᵀ·x = b by Gaussian elimination with partial pivoting; None if J is singular:
+        /// a pivot below 1e-12 of the largest (each pivot is its column's largest entry left).
         /// No early exit: a zero pivot only yields non-finite values, which the one final
         /// check discards, so the elimination stays one block without data-dependent exits.
         #[inline(always)]
