@@ -116,13 +116,7 @@ pub fn derive(rig: &Rig) -> Equations {
         g.sum(parts)
     });
     let omega_dot = omega.map(|c| d_dt_q.apply(&mut g, c));
-    let motion = PlatformMotion {
-        rotation,
-        linear_velocity: [inputs.q_dot[0], inputs.q_dot[1], inputs.q_dot[2]],
-        linear_acceleration: [inputs.q_ddot[0], inputs.q_ddot[1], inputs.q_ddot[2]],
-        omega,
-        omega_dot,
-    };
+    let motion = PlatformMotion::new(&mut g, rotation, &inputs.q_dot, &inputs.q_ddot, omega, omega_dot);
     let mut generalized_force = rotation_equations(&mut g, &inputs, &axes, &mut d_dt_q);
     // Forces the carried points need, and their moments about O0, summed and projected once.
     let zero = g.zero();
@@ -177,7 +171,49 @@ struct PlatformMotion {
     linear_velocity: Vec3,
     linear_acceleration: Vec3,
     omega: Vec3,
-    omega_dot: Vec3,
+    /// [ω̇]× + [ω]×[ω]× = [ω̇]× + ω·ωᵀ − |ω|²·1: a carried point's acceleration relative to O0 is
+    /// this matrix times its offset, one product per point instead of two cross products.
+    relative_acceleration: Mat3,
+}
+
+impl PlatformMotion {
+    fn new(g: &mut Graph, rotation: Mat3, q_dot: &[Expr; 6], q_ddot: &[Expr; 6], omega: Vec3, omega_dot: Vec3) -> Self {
+        let squares = omega.map(|w| g.powi(w, 2));
+        let speed2 = g.sum(squares);
+        let relative_acceleration = std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                if i == j {
+                    return g.sub(squares[i], speed2);
+                }
+                let product = g.mul(omega[i], omega[j]);
+                // [ω̇]× has −ω̇_k at (i, i+1) and +ω̇_k at (i+1, i), k the third index.
+                let k = 3 - i - j;
+                if j == (i + 1) % 3 {
+                    g.sub(product, omega_dot[k])
+                } else {
+                    g.add(product, omega_dot[k])
+                }
+            })
+        });
+        PlatformMotion {
+            rotation,
+            linear_velocity: [q_dot[0], q_dot[1], q_dot[2]],
+            linear_acceleration: [q_ddot[0], q_ddot[1], q_ddot[2]],
+            omega,
+            relative_acceleration,
+        }
+    }
+
+    /// The point at `p` (platform axes): ṗ = ẋ + ω×r, p̈ = ẍ + ω̇×r + ω×(ω×r).
+    fn carry(&self, g: &mut Graph, o0: &Vec3, p: &Vec3) -> CarriedPoint {
+        let offset = vector::mat_vec(g, &self.rotation, p);
+        let position = vector::add(g, o0, &offset);
+        let swirl = vector::cross(g, &self.omega, &offset);
+        let velocity = vector::add(g, &self.linear_velocity, &swirl);
+        let relative = vector::mat_vec(g, &self.relative_acceleration, &offset);
+        let acceleration = vector::add(g, &self.linear_acceleration, &relative);
+        CarriedPoint { offset, position, velocity, acceleration }
+    }
 }
 
 /// A point the platform carries: its offset r = R·p from O0 (base axes), position, velocity and
@@ -187,21 +223,6 @@ struct CarriedPoint {
     position: Vec3,
     velocity: Vec3,
     acceleration: Vec3,
-}
-
-impl PlatformMotion {
-    /// The point at `p` (platform axes): ṗ = ẋ + ω×r, p̈ = ẍ + ω̇×r + ω×(ω×r).
-    fn carry(&self, g: &mut Graph, o0: &Vec3, p: &Vec3) -> CarriedPoint {
-        let offset = vector::mat_vec(g, &self.rotation, p);
-        let position = vector::add(g, o0, &offset);
-        let swirl = vector::cross(g, &self.omega, &offset);
-        let velocity = vector::add(g, &self.linear_velocity, &swirl);
-        let tangential = vector::cross(g, &self.omega_dot, &offset);
-        let centripetal = vector::cross(g, &self.omega, &swirl);
-        let relative = vector::add(g, &tangential, &centripetal);
-        let acceleration = vector::add(g, &self.linear_acceleration, &relative);
-        CarriedPoint { offset, position, velocity, acceleration }
-    }
 }
 
 /// The base-axis directions of the three Euler rotations, the columns of E in ω = E·θ̇:
