@@ -6,7 +6,7 @@
 //! strut perpendicular to its rail returns an error naming the chain before anything is divided
 //! by zero or rooted below zero.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use proc_macro2::{Ident, Literal, TokenStream};
 use psu6_model::Rig;
@@ -14,6 +14,7 @@ use quote::{format_ident, quote};
 
 use crate::expr::{Expr, Graph, Node};
 use crate::lagrange::{Equations, PLATFORM_PARAMS, POSE};
+use crate::lanes::{self, LanePair, Operand, PairOp, Pairing};
 
 /// A test on one value per chain, emitted as one branch once all six values are known, so the
 /// body stays one basic block for the scheduler; the cold path names the first failing chain.
@@ -33,12 +34,12 @@ enum GuardKind {
 }
 
 impl Guard {
-    fn tokens(&self, body: &Body) -> TokenStream {
+    fn tokens(&self, body: &mut Body) -> TokenStream {
         let passes: Vec<TokenStream> = self
             .values
             .iter()
             .map(|&(_, e)| {
-                let operand = body.operand(e);
+                let operand = body.scalar(e);
                 match self.kind {
                     GuardKind::Reach => quote!((#operand >= 0.0)),
                     GuardKind::Transversal { epsilon } => {
@@ -92,20 +93,30 @@ fn symbol_sources(eq: &Equations) -> HashMap<Expr, TokenStream> {
 }
 
 /// A function body under construction: the `let`s so far and the name of each emitted node.
+///
+/// Nodes are emitted on demand, operands first: a node that `pairing` computes in a lane of a
+/// two-lane value is emitted as that pair, and read as a scalar only where a scalar needs it.
 struct Body<'a> {
     graph: &'a Graph,
+    pairing: &'a Pairing,
+    names: &'a HashMap<Expr, Ident>,
+    /// Nodes that need both sin and cos of their angle, for one `sin_cos` call.
+    sin_and_cos: HashSet<Expr>,
     idents: HashMap<Expr, Ident>,
+    pair_idents: HashMap<usize, Ident>,
+    splats: HashMap<Expr, Ident>,
     tokens: TokenStream,
 }
 
 impl<'a> Body<'a> {
-    /// The `let`s for everything `roots` need, guards included, in topological order.
+    /// The `let`s for everything `roots` need: each guard's values and its check, then the rest.
     fn new(
         graph: &'a Graph,
         sources: &HashMap<Expr, TokenStream>,
         roots: &[Expr],
-        names: &HashMap<Expr, Ident>,
+        names: &'a HashMap<Expr, Ident>,
         guards: &[Guard],
+        pairing: &'a Pairing,
     ) -> Body<'a> {
         let needed = graph.reachable(roots);
         let guards: Vec<Guard> = guards
@@ -116,9 +127,24 @@ impl<'a> Body<'a> {
             })
             .filter(|g| !g.values.is_empty())
             .collect();
-        let order = graph.reachable(roots);
-        let mut body = Body { graph, idents: HashMap::new(), tokens: TokenStream::new() };
-        for &e in &order {
+        let sin_and_cos = needed
+            .iter()
+            .filter_map(|&e| match graph.node(e) {
+                Node::Sin(a) if needed.iter().any(|&x| graph.node(x) == Node::Cos(a)) => Some(a),
+                _ => None,
+            })
+            .collect();
+        let mut body = Body {
+            graph,
+            pairing,
+            names,
+            sin_and_cos,
+            idents: HashMap::new(),
+            pair_idents: HashMap::new(),
+            splats: HashMap::new(),
+            tokens: TokenStream::new(),
+        };
+        for &e in &needed {
             if let Node::Symbol(s) = graph.node(e) {
                 let ident = format_ident!("{}", graph.symbol_name(s));
                 let source = &sources[&e];
@@ -129,118 +155,202 @@ impl<'a> Body<'a> {
         // Stage by stage: what each guard reads, its check, and at last everything else.
         for guard in &guards {
             let values: Vec<Expr> = guard.values.iter().map(|&(_, e)| e).collect();
-            body.emit_all(&graph.reachable(&values), names, &order);
-            let check = guard.tokens(&body);
+            for e in graph.reachable(&values) {
+                body.ensure(e);
+            }
+            let check = guard.tokens(&mut body);
             body.tokens.extend(check);
         }
-        body.emit_all(&order, names, &order);
+        for e in needed {
+            body.ensure(e);
+        }
         body
     }
 
-    /// `let`s for the nodes of `nodes` not emitted yet, in the given (topological) order.
-    fn emit_all(&mut self, nodes: &[Expr], names: &HashMap<Expr, Ident>, order: &[Expr]) {
-        for &e in nodes {
-            let node = self.graph.node(e);
-            if matches!(node, Node::Const(_) | Node::Symbol(_)) || self.idents.contains_key(&e) {
-                continue;
+    /// Emits `e` (as a scalar, or as the pair that computes it) if it is not emitted yet.
+    fn ensure(&mut self, e: Expr) {
+        match self.pairing.owner.get(&e) {
+            Some(&(pair, _)) => {
+                self.pair(pair);
             }
-            let ident = names.get(&e).cloned().unwrap_or_else(|| format_ident!("t{}", e.index()));
-            match node {
-                Node::Sin(a) | Node::Cos(a) => self.sin_cos(e, a, order),
-                _ => {
-                    let value = self.value(e);
-                    self.tokens.extend(quote!(let #ident = #value;));
-                    self.idents.insert(e, ident);
-                }
+            None => {
+                self.scalar(e);
             }
         }
     }
 
-    /// sin and cos of one angle in one `sin_cos` call when both are needed.
-    fn sin_cos(&mut self, e: Expr, angle: Expr, order: &[Expr]) {
-        let (sin, cos) = (Node::Sin(angle), Node::Cos(angle));
-        let find = |n: Node| order.iter().copied().find(|&x| self.graph.node(x) == n);
-        let operand = self.operand(angle);
-        match (find(sin), find(cos)) {
-            (Some(s), Some(c)) => {
-                let (si, ci) = (format_ident!("sin_{}", s.index()), format_ident!("cos_{}", c.index()));
-                self.tokens.extend(quote!(let (#si, #ci) = #operand.sin_cos();));
-                self.idents.insert(s, si);
-                self.idents.insert(c, ci);
-            }
-            _ => {
-                let ident = format_ident!("t{}", e.index());
-                let value = self.value(e);
-                self.tokens.extend(quote!(let #ident = #value;));
-                self.idents.insert(e, ident);
-            }
-        }
-    }
-
-    /// The token for an operand: a literal, or the name of a symbol or temporary.
-    fn operand(&self, e: Expr) -> TokenStream {
+    /// The token for `e` as a scalar operand: a literal, or the name of a symbol or temporary,
+    /// emitting it (or reading it out of its pair) first if needed.
+    fn scalar(&mut self, e: Expr) -> TokenStream {
         if let Some(value) = self.graph.as_const(e) {
             return literal(value);
         }
+        if let Some(ident) = self.idents.get(&e) {
+            return quote!(#ident);
+        }
+        let ident = self.names.get(&e).cloned().unwrap_or_else(|| format_ident!("t{}", e.index()));
+        if let Some(&(pair, lane)) = self.pairing.owner.get(&e) {
+            let pair = self.pair(pair);
+            let read = if lane == 0 { quote!(#pair.low()) } else { quote!(#pair.high()) };
+            self.tokens.extend(quote!(let #ident = #read;));
+        } else {
+            match self.graph.node(e) {
+                Node::Sin(a) | Node::Cos(a) if self.sin_and_cos.contains(&a) => return self.sin_cos(e, a),
+                _ => {
+                    let value = self.value(e);
+                    self.tokens.extend(quote!(let #ident = #value;));
+                }
+            }
+        }
+        self.idents.insert(e, ident.clone());
+        quote!(#ident)
+    }
+
+    /// sin and cos of one angle in one `sin_cos` call.
+    fn sin_cos(&mut self, e: Expr, angle: Expr) -> TokenStream {
+        let operand = self.scalar(angle);
+        let (sin, cos) = (self.graph.find(Node::Sin(angle)), self.graph.find(Node::Cos(angle)));
+        let (sin, cos) = (sin.expect("sin is in the graph"), cos.expect("cos is in the graph"));
+        let (si, ci) = (format_ident!("sin_{}", sin.index()), format_ident!("cos_{}", cos.index()));
+        self.tokens.extend(quote!(let (#si, #ci) = #operand.sin_cos();));
+        self.idents.insert(sin, si);
+        self.idents.insert(cos, ci);
         let ident = &self.idents[&e];
         quote!(#ident)
     }
 
-    fn value(&self, e: Expr) -> TokenStream {
-        let op = |x: Expr| self.operand(x);
+    /// The name of pair `id`, emitting it (operands first) if needed.
+    fn pair(&mut self, id: usize) -> Ident {
+        if let Some(ident) = self.pair_idents.get(&id) {
+            return ident.clone();
+        }
+        let LanePair { lanes: [a, b], op } = self.pairing.pairs[id].clone();
+        let ident = match (self.names.get(&a), self.names.get(&b)) {
+            (Some(x), Some(y)) => format_ident!("{}_{}", x, y),
+            _ => format_ident!("p{}_{}", a.index(), b.index()),
+        };
+        let operand = |body: &mut Self, o: Operand| -> TokenStream {
+            match o {
+                Operand::Shared(e) => body.splat(e),
+                Operand::Constants(x, y) => {
+                    let (x, y) = (literal(x), literal(y));
+                    quote!(Pair::new(#x, #y))
+                }
+                Operand::Pair(child) => {
+                    let child = body.pair(child);
+                    quote!(#child)
+                }
+            }
+        };
+        let value = match op {
+            PairOp::Add(x, y) => {
+                let (x, y) = (operand(self, x), operand(self, y));
+                quote!(#x + #y)
+            }
+            PairOp::Sub(x, y) => {
+                let (x, y) = (operand(self, x), operand(self, y));
+                quote!(#x - #y)
+            }
+            PairOp::Mul(x, y) => {
+                let (x, y) = (operand(self, x), operand(self, y));
+                quote!(#x * #y)
+            }
+            PairOp::Div(x, y) => {
+                let (x, y) = (operand(self, x), operand(self, y));
+                quote!(#x / #y)
+            }
+            PairOp::Neg(x) => {
+                let x = operand(self, x);
+                quote!(-#x)
+            }
+            PairOp::Powi(x, n) => {
+                let x = operand(self, x);
+                power(&x, n)
+            }
+            PairOp::Sqrt(x) => {
+                let x = operand(self, x);
+                quote!(#x.sqrt())
+            }
+        };
+        self.tokens.extend(quote!(let #ident = #value;));
+        self.pair_idents.insert(id, ident.clone());
+        ident
+    }
+
+    /// `e` in both lanes, emitted once.
+    fn splat(&mut self, e: Expr) -> TokenStream {
+        if let Some(value) = self.graph.as_const(e) {
+            let value = literal(value);
+            return quote!(Pair::splat(#value));
+        }
+        if let Some(ident) = self.splats.get(&e) {
+            return quote!(#ident);
+        }
+        let scalar = self.scalar(e);
+        let ident = format_ident!("{}_both", scalar.to_string());
+        self.tokens.extend(quote!(let #ident = Pair::splat(#scalar);));
+        self.splats.insert(e, ident.clone());
+        quote!(#ident)
+    }
+
+    fn value(&mut self, e: Expr) -> TokenStream {
         match self.graph.node(e) {
-            Node::Const(_) | Node::Symbol(_) => op(e),
+            Node::Const(_) | Node::Symbol(_) => self.scalar(e),
             Node::Add(a, b) => {
-                let (a, b) = (op(a), op(b));
+                let (a, b) = (self.scalar(a), self.scalar(b));
                 quote!(#a + #b)
             }
             Node::Sub(a, b) => {
-                let (a, b) = (op(a), op(b));
+                let (a, b) = (self.scalar(a), self.scalar(b));
                 quote!(#a - #b)
             }
             Node::Mul(a, b) => {
-                let (a, b) = (op(a), op(b));
+                let (a, b) = (self.scalar(a), self.scalar(b));
                 quote!(#a * #b)
             }
             Node::Div(a, b) => {
-                let (a, b) = (op(a), op(b));
+                let (a, b) = (self.scalar(a), self.scalar(b));
                 quote!(#a / #b)
             }
             Node::Neg(a) => {
-                let a = op(a);
+                let a = self.scalar(a);
                 quote!(-#a)
             }
             Node::Powi(a, n) => {
-                // Repeated products: exact and inline, unlike a library power.
-                let a = op(a);
-                let mut product = a.clone();
-                for _ in 1..n.unsigned_abs() {
-                    product = quote!(#product * #a);
-                }
-                if n < 0 {
-                    quote!(1.0 / (#product))
-                } else {
-                    product
-                }
+                let a = self.scalar(a);
+                power(&a, n)
             }
             Node::Sqrt(a) => {
-                let a = op(a);
+                let a = self.scalar(a);
                 quote!(#a.sqrt())
             }
             Node::Sin(a) => {
-                let a = op(a);
+                let a = self.scalar(a);
                 quote!(#a.sin())
             }
             Node::Cos(a) => {
-                let a = op(a);
+                let a = self.scalar(a);
                 quote!(#a.cos())
             }
         }
     }
 
-    fn array(&self, values: &[Expr]) -> TokenStream {
-        let items = values.iter().map(|&e| self.operand(e));
+    fn array(&mut self, values: &[Expr]) -> TokenStream {
+        let items: Vec<TokenStream> = values.iter().map(|&e| self.scalar(e)).collect();
         quote!([#(#items),*])
+    }
+}
+
+/// `a`ⁿ as repeated products: exact and inline, unlike a library power.
+fn power(a: &TokenStream, n: i32) -> TokenStream {
+    let mut product = a.clone();
+    for _ in 1..n.unsigned_abs() {
+        product = quote!(#product * #a);
+    }
+    if n < 0 {
+        quote!(1.0 / (#product))
+    } else {
+        product
     }
 }
 
@@ -280,6 +390,7 @@ struct Emitter<'a> {
     labels: HashMap<Expr, String>,
     names: HashMap<Expr, Ident>,
     guards: Vec<Guard>,
+    pairing: Pairing,
 }
 
 impl Emitter<'_> {
@@ -307,11 +418,11 @@ impl Emitter<'_> {
         }
     }
 
-    fn function(&self, spec: &FunctionSpec, tail: impl FnOnce(&Body) -> TokenStream) -> TokenStream {
-        let body = Body::new(&self.eq.graph, &self.sources, &spec.roots, &self.names, &self.guards);
+    fn function(&self, spec: &FunctionSpec, tail: impl FnOnce(&mut Body) -> TokenStream) -> TokenStream {
+        let mut body = Body::new(&self.eq.graph, &self.sources, &spec.roots, &self.names, &self.guards, &self.pairing);
         let check = self.finiteness_check(&spec.roots);
+        let tail = tail(&mut body);
         let lets = &body.tokens;
-        let tail = tail(&body);
         let signature = &spec.signature;
         let doc = spec.doc;
         quote! {
@@ -356,13 +467,22 @@ pub fn emit(rig: &Rig, eq: &Equations, source: &str) -> String {
     for (j, &e) in eq.generalized_force.iter().enumerate() {
         named(&mut names, graph, e, format_ident!("generalized_force_{}", j + 1));
     }
-    let emitter = Emitter { eq, sources: symbol_sources(eq), labels: input_labels(eq), names, guards };
+    let results: Vec<Vec<Expr>> = eq
+        .chains
+        .iter()
+        .map(|c| {
+            let scalars = [c.discriminant, c.root, c.s, c.s_dot, c.s_ddot];
+            scalars.into_iter().chain(c.jacobian_row).chain(c.joint_force).chain(c.joint_moment).collect()
+        })
+        .collect();
+    let pairing = lanes::pair_chains(graph, &results);
+    let emitter = Emitter { eq, sources: symbol_sources(eq), labels: input_labels(eq), names, guards, pairing };
 
     let s: Vec<Expr> = eq.chains.iter().map(|c| c.s).collect();
     let s_dot: Vec<Expr> = eq.chains.iter().map(|c| c.s_dot).collect();
     let s_ddot: Vec<Expr> = eq.chains.iter().map(|c| c.s_ddot).collect();
     let jacobian: Vec<Expr> = eq.chains.iter().flat_map(|c| c.jacobian_row).collect();
-    let jacobian_tokens = |body: &Body| {
+    let jacobian_tokens = |body: &mut Body| {
         let rows = jacobian.chunks(6).map(|row| body.array(row));
         quote!([#(#rows),*])
     };
@@ -458,6 +578,7 @@ fn preamble(rig: &Rig, source: &str) -> TokenStream {
     let name = &rig.name;
     let fingerprint = Literal::u128_unsuffixed(crate::fingerprint(rig));
     let solve = solve_transposed();
+    let pair = pair_type();
     quote! {
         /// The rig's name in its geometry file.
         pub const RIG_NAME: &str = #name;
@@ -523,6 +644,130 @@ fn preamble(rig: &Rig, source: &str) -> TokenStream {
         }
 
         #solve
+
+        #pair
+    }
+}
+
+/// `Pair`: two f64 lanes for two chains computed side by side (see `psu6_codegen::lanes`), one
+/// SSE2 register on x86-64 and a plain array elsewhere. Every operation is the exact IEEE one of
+/// each lane, so the results equal one-lane code bit for bit.
+fn pair_type() -> TokenStream {
+    let ops = [
+        (quote!(Add), quote!(add), quote!(_mm_add_pd), quote!(+)),
+        (quote!(Sub), quote!(sub), quote!(_mm_sub_pd), quote!(-)),
+        (quote!(Mul), quote!(mul), quote!(_mm_mul_pd), quote!(*)),
+        (quote!(Div), quote!(div), quote!(_mm_div_pd), quote!(/)),
+    ];
+    let simd_ops = ops.iter().map(|(name, method, intrinsic, _)| {
+        quote! {
+            impl core::ops::#name for Pair {
+                type Output = Pair;
+                #[inline(always)]
+                fn #method(self, other: Pair) -> Pair {
+                    // SAFETY: SSE2 is enabled (cfg above).
+                    Pair(unsafe { #intrinsic(self.0, other.0) })
+                }
+            }
+        }
+    });
+    let array_ops = ops.iter().map(|(name, method, _, op)| {
+        quote! {
+            impl core::ops::#name for Pair {
+                type Output = Pair;
+                #[inline(always)]
+                fn #method(self, other: Pair) -> Pair {
+                    Pair([self.0[0] #op other.0[0], self.0[1] #op other.0[1]])
+                }
+            }
+        }
+    });
+    quote! {
+        #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+        mod pair {
+            use core::arch::x86_64::*;
+
+            /// Two f64 lanes in one SSE2 register.
+            #[derive(Clone, Copy)]
+            pub struct Pair(__m128d);
+
+            impl Pair {
+                #[inline(always)]
+                pub fn new(low: f64, high: f64) -> Pair {
+                    // SAFETY (here and below): SSE2 is enabled (cfg above).
+                    Pair(unsafe { _mm_set_pd(high, low) })
+                }
+                #[inline(always)]
+                pub fn splat(value: f64) -> Pair {
+                    Pair(unsafe { _mm_set1_pd(value) })
+                }
+                #[inline(always)]
+                pub fn low(self) -> f64 {
+                    unsafe { _mm_cvtsd_f64(self.0) }
+                }
+                #[inline(always)]
+                pub fn high(self) -> f64 {
+                    unsafe { _mm_cvtsd_f64(_mm_unpackhi_pd(self.0, self.0)) }
+                }
+                #[inline(always)]
+                pub fn sqrt(self) -> Pair {
+                    Pair(unsafe { _mm_sqrt_pd(self.0) })
+                }
+            }
+
+            impl core::ops::Neg for Pair {
+                type Output = Pair;
+                #[inline(always)]
+                fn neg(self) -> Pair {
+                    // Flip the sign bits: exactly −x, zeros and NaNs included.
+                    Pair(unsafe { _mm_xor_pd(self.0, _mm_set1_pd(-0.0)) })
+                }
+            }
+
+            #(#simd_ops)*
+        }
+
+        #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+        mod pair {
+            /// Two f64 lanes.
+            #[derive(Clone, Copy)]
+            pub struct Pair([f64; 2]);
+
+            impl Pair {
+                #[inline(always)]
+                pub fn new(low: f64, high: f64) -> Pair {
+                    Pair([low, high])
+                }
+                #[inline(always)]
+                pub fn splat(value: f64) -> Pair {
+                    Pair([value, value])
+                }
+                #[inline(always)]
+                pub fn low(self) -> f64 {
+                    self.0[0]
+                }
+                #[inline(always)]
+                pub fn high(self) -> f64 {
+                    self.0[1]
+                }
+                #[inline(always)]
+                pub fn sqrt(self) -> Pair {
+                    Pair([self.0[0].sqrt(), self.0[1].sqrt()])
+                }
+            }
+
+            impl core::ops::Neg for Pair {
+                type Output = Pair;
+                #[inline(always)]
+                fn neg(self) -> Pair {
+                    Pair([-self.0[0], -self.0[1]])
+                }
+            }
+
+            #(#array_ops)*
+        }
+
+        use pair::Pair;
     }
 }
 

@@ -106,6 +106,11 @@ impl Graph {
         self.intern(Node::Symbol(s))
     }
 
+    /// The node `node`, if the graph has it.
+    pub fn find(&self, node: Node) -> Option<Expr> {
+        self.index.get(&node).copied()
+    }
+
     pub fn as_symbol(&self, e: Expr) -> Option<Symbol> {
         match self.node(e) {
             Node::Symbol(s) => Some(s),

@@ -50,6 +50,9 @@ pub struct ChainEquations {
     pub s_dot: Expr,
     pub s_ddot: Expr,
     pub jacobian_row: [Expr; 6],
+    /// The force the chain needs at its joint, and its moment about O0 (base axes).
+    pub joint_force: Vec3,
+    pub joint_moment: Vec3,
 }
 
 /// Everything the emitter needs.
@@ -125,6 +128,7 @@ pub fn derive(rig: &Rig) -> Equations {
         let moment = vector::cross(g, &point.offset, force);
         point_forces = vector::add(g, &point_forces, force);
         point_moments = vector::add(g, &point_moments, &moment);
+        moment
     };
     let point_space = PointSpace::new(&mut g);
 
@@ -151,8 +155,8 @@ pub fn derive(rig: &Rig) -> Equations {
         let lever = vector::cross(&mut g, &point.offset, &gradient);
         let jacobian_row =
             std::array::from_fn(|j| if j < 3 { gradient[j] } else { vector::dot(&mut g, &euler_axes[j - 3], &lever) });
-        pull_back(&mut g, &point, &joint_force);
-        chains.push(ChainEquations { discriminant, root, s, s_dot, s_ddot, jacobian_row });
+        let joint_moment = pull_back(&mut g, &point, &joint_force);
+        chains.push(ChainEquations { discriminant, root, s, s_dot, s_ddot, jacobian_row, joint_force, joint_moment });
     }
     // (∂p/∂q)ᵀ·F: ∂p/∂x = 1 and ∂p/∂θ_k = e_k × r, so (e_k × r)·F = e_k·(r × F).
     for k in 0..3 {

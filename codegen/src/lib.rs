@@ -4,6 +4,7 @@
 //! - [`expr`]: the hash-consed expression DAG;
 //! - [`calculus`]: partial and total time derivatives, substitution, evaluation;
 //! - [`lagrange`]: the rig's equations;
+//! - [`lanes`]: chains matched in pairs, computed two at a time;
 //! - [`emit`]: `quote!` tokens printed by prettyplease;
 //! - [`report`]: operation counts.
 
@@ -11,6 +12,7 @@ pub mod calculus;
 pub mod emit;
 pub mod expr;
 pub mod lagrange;
+pub mod lanes;
 pub mod report;
 pub mod vector;
 

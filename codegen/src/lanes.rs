@@ -1,0 +1,194 @@
+//! Two chains side by side. The six chains' equations have the same shape with other numbers,
+//! so the chains are matched in pairs and each pair of isomorphic operations becomes one
+//! two-lane operation on a `Pair` (one SSE2 register on x86-64): half the instructions and half
+//! the live registers for everything a chain computes on its own. Lanes are exact IEEE
+//! operations, so the results equal the one-lane code bit for bit.
+
+use std::collections::{HashMap, HashSet};
+
+use crate::expr::{Expr, Graph, Node};
+
+/// An operand of a two-lane operation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Operand {
+    /// The same scalar in both lanes.
+    Shared(Expr),
+    /// A constant per lane.
+    Constants(f64, f64),
+    /// Another two-lane value.
+    Pair(usize),
+}
+
+/// A two-lane operation: lane 0 computes `lanes[0]`, lane 1 `lanes[1]`.
+#[derive(Clone, Debug)]
+pub struct LanePair {
+    pub lanes: [Expr; 2],
+    pub op: PairOp,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub enum PairOp {
+    Add(Operand, Operand),
+    Sub(Operand, Operand),
+    Mul(Operand, Operand),
+    Div(Operand, Operand),
+    Neg(Operand),
+    Powi(Operand, i32),
+    Sqrt(Operand),
+}
+
+impl PairOp {
+    pub fn operands(&self) -> Vec<Operand> {
+        match *self {
+            PairOp::Add(a, b) | PairOp::Sub(a, b) | PairOp::Mul(a, b) | PairOp::Div(a, b) => vec![a, b],
+            PairOp::Neg(a) | PairOp::Powi(a, _) | PairOp::Sqrt(a) => vec![a],
+        }
+    }
+}
+
+/// Which nodes are computed two at a time.
+#[derive(Default)]
+pub struct Pairing {
+    /// Every pair found; children before parents.
+    pub pairs: Vec<LanePair>,
+    /// The pairs worth emitting: those the chains' results reach.
+    pub used: HashSet<usize>,
+    /// The pair and lane that compute a node.
+    pub owner: HashMap<Expr, (usize, usize)>,
+    /// The matched chains (0-based), lane 0 first.
+    pub matching: Vec<(usize, usize)>,
+}
+
+struct Matcher<'g> {
+    graph: &'g Graph,
+    memo: HashMap<(Expr, Expr), Option<Operand>>,
+    pairs: Vec<LanePair>,
+}
+
+impl Matcher<'_> {
+    /// How `a` (lane 0) and `b` (lane 1) can be computed together, if they can.
+    fn operand(&mut self, a: Expr, b: Expr) -> Option<Operand> {
+        if a == b {
+            return Some(Operand::Shared(a));
+        }
+        if let (Some(x), Some(y)) = (self.graph.as_const(a), self.graph.as_const(b)) {
+            return Some(Operand::Constants(x, y));
+        }
+        if let Some(&known) = self.memo.get(&(a, b)) {
+            return known;
+        }
+        // A cycle is impossible (a DAG), but mark the pair as in progress all the same.
+        self.memo.insert((a, b), None);
+        let op = match (self.graph.node(a), self.graph.node(b)) {
+            (Node::Add(a1, a2), Node::Add(b1, b2)) => self.commutative(a1, a2, b1, b2).map(|(x, y)| PairOp::Add(x, y)),
+            (Node::Mul(a1, a2), Node::Mul(b1, b2)) => self.commutative(a1, a2, b1, b2).map(|(x, y)| PairOp::Mul(x, y)),
+            (Node::Sub(a1, a2), Node::Sub(b1, b2)) => self.both(a1, b1, a2, b2).map(|(x, y)| PairOp::Sub(x, y)),
+            (Node::Div(a1, a2), Node::Div(b1, b2)) => self.both(a1, b1, a2, b2).map(|(x, y)| PairOp::Div(x, y)),
+            (Node::Neg(x), Node::Neg(y)) => self.operand(x, y).map(PairOp::Neg),
+            (Node::Powi(x, n), Node::Powi(y, m)) if n == m => self.operand(x, y).map(|o| PairOp::Powi(o, n)),
+            (Node::Sqrt(x), Node::Sqrt(y)) => self.operand(x, y).map(PairOp::Sqrt),
+            _ => None,
+        };
+        let result = op.map(|op| {
+            self.pairs.push(LanePair { lanes: [a, b], op });
+            Operand::Pair(self.pairs.len() - 1)
+        });
+        self.memo.insert((a, b), result);
+        result
+    }
+
+    fn both(&mut self, a1: Expr, b1: Expr, a2: Expr, b2: Expr) -> Option<(Operand, Operand)> {
+        let first = self.operand(a1, b1)?;
+        Some((first, self.operand(a2, b2)?))
+    }
+
+    /// Operands of `+` or `×` in either order; a shared operand decides the order first.
+    fn commutative(&mut self, a1: Expr, a2: Expr, b1: Expr, b2: Expr) -> Option<(Operand, Operand)> {
+        let crossed_share = a1 == b2 || a2 == b1;
+        if crossed_share {
+            self.both(a1, b2, a2, b1).or_else(|| self.both(a1, b1, a2, b2))
+        } else {
+            self.both(a1, b1, a2, b2).or_else(|| self.both(a1, b2, a2, b1))
+        }
+    }
+
+    /// The pairs that pairing `a` with `b` needs; where the two differ in shape, the pairs
+    /// below that still match.
+    fn collect(&mut self, a: Expr, b: Expr, used: &mut HashSet<usize>, seen: &mut HashSet<(Expr, Expr)>) {
+        if !seen.insert((a, b)) {
+            return;
+        }
+        match self.operand(a, b) {
+            Some(Operand::Pair(id)) => self.mark(id, used),
+            Some(_) => {}
+            None => {
+                let (na, nb) = (self.graph.node(a), self.graph.node(b));
+                if std::mem::discriminant(&na) == std::mem::discriminant(&nb) {
+                    let children: Vec<(Expr, Expr)> = na.children().zip(nb.children()).collect();
+                    for (x, y) in children {
+                        self.collect(x, y, used, seen);
+                    }
+                }
+            }
+        }
+    }
+
+    fn mark(&self, id: usize, used: &mut HashSet<usize>) {
+        if used.insert(id) {
+            for operand in self.pairs[id].op.operands() {
+                if let Operand::Pair(child) = operand {
+                    self.mark(child, used);
+                }
+            }
+        }
+    }
+}
+
+/// Pairs the chains whose `results` (one list per chain, same order) match best, and finds the
+/// operations they can share. Chains are matched so as to pair the most operations.
+pub fn pair_chains(graph: &Graph, results: &[Vec<Expr>]) -> Pairing {
+    let mut matcher = Matcher { graph, memo: HashMap::new(), pairs: Vec::new() };
+    let n = results.len();
+    let mut gains = HashMap::new();
+    for i in 0..n {
+        for j in i + 1..n {
+            let (mut used, mut seen) = (HashSet::new(), HashSet::new());
+            for (&a, &b) in results[i].iter().zip(&results[j]) {
+                matcher.collect(a, b, &mut used, &mut seen);
+            }
+            gains.insert((i, j), used);
+        }
+    }
+    let matching = best_matching(&(0..n).collect::<Vec<_>>(), &|i, j| gains[&(i, j)].len()).1;
+    let mut used = HashSet::new();
+    for pair in &matching {
+        used.extend(&gains[pair]);
+    }
+    let mut owner = HashMap::new();
+    let mut ids: Vec<usize> = used.iter().copied().collect();
+    ids.sort_unstable();
+    for id in ids {
+        for (lane, &e) in matcher.pairs[id].lanes.iter().enumerate() {
+            owner.entry(e).or_insert((id, lane));
+        }
+    }
+    Pairing { pairs: matcher.pairs, used, owner, matching }
+}
+
+/// The perfect matching of `items` (an even number) with the largest total `gain`.
+fn best_matching(items: &[usize], gain: &dyn Fn(usize, usize) -> usize) -> (usize, Vec<(usize, usize)>) {
+    let Some((&first, rest)) = items.split_first() else {
+        return (0, Vec::new());
+    };
+    let mut best = (0, Vec::new());
+    for (k, &partner) in rest.iter().enumerate() {
+        let others: Vec<usize> = rest.iter().enumerate().filter(|&(m, _)| m != k).map(|(_, &x)| x).collect();
+        let (total, mut pairs) = best_matching(&others, gain);
+        let total = total + gain(first, partner);
+        if total > best.0 || best.1.is_empty() {
+            pairs.insert(0, (first, partner));
+            best = (total, pairs);
+        }
+    }
+    best
+}
