@@ -1,16 +1,17 @@
 //! Generates the rig's code into OUT_DIR: `rig.rs` from PSU6_GEOMETRY (default: the wind-tunnel
-//! rig), and `skew_rig.rs` from the test geometry, which the tests compile beside it.
+//! rig); for the tests, which compile them beside it, `rig_one_lane.rs` (the same rig without
+//! paired chains) and `skew_rig.rs` from the test geometry.
 
 use std::path::{Path, PathBuf};
 
-fn generate(geometry: &Path, out: &Path) {
+fn generate(geometry: &Path, out: &Path, options: psu6_codegen::Options) {
     println!("cargo:rerun-if-changed={}", geometry.display());
     let rig = psu6_model::Rig::from_file(geometry).unwrap_or_else(|error| {
         // A build script reports through its exit status; the message is the geometry error.
         eprintln!("error: {error}");
         std::process::exit(1)
     });
-    let generated = psu6_codegen::generate(&rig, &geometry.display().to_string());
+    let generated = psu6_codegen::generate_with(&rig, &geometry.display().to_string(), options);
     std::fs::write(out, generated.code).expect("OUT_DIR is writable");
 }
 
@@ -23,6 +24,8 @@ fn main() {
         None => manifest.join("../../model/geometry/wind_tunnel.toml"),
     };
     let geometry = geometry.canonicalize().unwrap_or(geometry);
-    generate(&geometry, &out.join("rig.rs"));
-    generate(&manifest.join("tests/skew_rig.toml"), &out.join("skew_rig.rs"));
+    let (paired, one_lane) = (psu6_codegen::Options::default(), psu6_codegen::Options { pair_chains: false });
+    generate(&geometry, &out.join("rig.rs"), paired);
+    generate(&geometry, &out.join("rig_one_lane.rs"), one_lane);
+    generate(&manifest.join("tests/skew_rig.toml"), &out.join("skew_rig.rs"), paired);
 }

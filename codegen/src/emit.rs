@@ -14,7 +14,7 @@ use quote::{format_ident, quote};
 
 use crate::expr::{Expr, Graph, Node};
 use crate::lagrange::{Equations, PLATFORM_PARAMS, POSE};
-use crate::lanes::{self, LanePair, Operand, PairOp, Pairing};
+use crate::lanes::{LanePair, Operand, PairOp, Pairing};
 
 /// A test on one value per chain, emitted as one branch once all six values are known, so the
 /// body stays one basic block for the scheduler; the cold path names the first failing chain.
@@ -390,7 +390,7 @@ struct Emitter<'a> {
     labels: HashMap<Expr, String>,
     names: HashMap<Expr, Ident>,
     guards: Vec<Guard>,
-    pairing: Pairing,
+    pairing: &'a Pairing,
 }
 
 impl Emitter<'_> {
@@ -419,7 +419,7 @@ impl Emitter<'_> {
     }
 
     fn function(&self, spec: &FunctionSpec, tail: impl FnOnce(&mut Body) -> TokenStream) -> TokenStream {
-        let mut body = Body::new(&self.eq.graph, &self.sources, &spec.roots, &self.names, &self.guards, &self.pairing);
+        let mut body = Body::new(&self.eq.graph, &self.sources, &spec.roots, &self.names, &self.guards, self.pairing);
         let check = self.finiteness_check(&spec.roots);
         let tail = tail(&mut body);
         let lets = &body.tokens;
@@ -442,8 +442,9 @@ fn named(names: &mut HashMap<Expr, Ident>, graph: &Graph, e: Expr, name: Ident) 
     }
 }
 
-/// Generates the module text for `rig`; `source` names the geometry file in the header.
-pub fn emit(rig: &Rig, eq: &Equations, source: &str) -> String {
+/// Generates the module text for `rig`, computing `pairing`'s pairs two at a time; `source`
+/// names the geometry file in the header.
+pub fn emit(rig: &Rig, eq: &Equations, pairing: &Pairing, source: &str) -> String {
     let graph = &eq.graph;
     let mut names = HashMap::new();
     for (i, c) in eq.chains.iter().enumerate() {
@@ -467,15 +468,6 @@ pub fn emit(rig: &Rig, eq: &Equations, source: &str) -> String {
     for (j, &e) in eq.generalized_force.iter().enumerate() {
         named(&mut names, graph, e, format_ident!("generalized_force_{}", j + 1));
     }
-    let results: Vec<Vec<Expr>> = eq
-        .chains
-        .iter()
-        .map(|c| {
-            let scalars = [c.discriminant, c.root, c.s, c.s_dot, c.s_ddot];
-            scalars.into_iter().chain(c.jacobian_row).chain(c.joint_force).chain(c.joint_moment).collect()
-        })
-        .collect();
-    let pairing = lanes::pair_chains(graph, &results);
     let emitter = Emitter { eq, sources: symbol_sources(eq), labels: input_labels(eq), names, guards, pairing };
 
     let s: Vec<Expr> = eq.chains.iter().map(|c| c.s).collect();
@@ -550,7 +542,7 @@ pub fn emit(rig: &Rig, eq: &Equations, source: &str) -> String {
         },
     );
 
-    let preamble = preamble(rig, source);
+    let preamble = preamble(rig, source, !pairing.used.is_empty());
     let file = quote! {
         #preamble
         #positions
@@ -568,7 +560,7 @@ pub fn emit(rig: &Rig, eq: &Equations, source: &str) -> String {
 }
 
 /// Types and the 6×6 solve shared by every generated rig.
-fn preamble(rig: &Rig, source: &str) -> TokenStream {
+fn preamble(rig: &Rig, source: &str, paired: bool) -> TokenStream {
     let p = &rig.platform;
     let i = &p.inertia;
     let defaults =
@@ -578,7 +570,7 @@ fn preamble(rig: &Rig, source: &str) -> TokenStream {
     let name = &rig.name;
     let fingerprint = Literal::u128_unsuffixed(crate::fingerprint(rig));
     let solve = solve_transposed();
-    let pair = pair_type();
+    let pair = if paired { pair_type() } else { TokenStream::new() };
     quote! {
         /// The rig's name in its geometry file.
         pub const RIG_NAME: &str = #name;

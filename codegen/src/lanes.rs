@@ -7,6 +7,7 @@
 use std::collections::{HashMap, HashSet};
 
 use crate::expr::{Expr, Graph, Node};
+use crate::lagrange::Equations;
 
 /// An operand of a two-lane operation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -142,6 +143,20 @@ impl Matcher<'_> {
             }
         }
     }
+}
+
+/// The pairs for `eq`: every result a chain has on its own (guards, motion, Jacobian row, and
+/// the force and moment it needs at its joint).
+pub fn pair_equations(eq: &Equations) -> Pairing {
+    let results: Vec<Vec<Expr>> = eq
+        .chains
+        .iter()
+        .map(|c| {
+            let scalars = [c.discriminant, c.root, c.s, c.s_dot, c.s_ddot];
+            scalars.into_iter().chain(c.jacobian_row).chain(c.joint_force).chain(c.joint_moment).collect()
+        })
+        .collect();
+    pair_chains(&eq.graph, &results)
 }
 
 /// Pairs the chains whose `results` (one list per chain, same order) match best, and finds the

@@ -35,11 +35,31 @@ pub struct Generated {
     pub report: report::Report,
 }
 
+/// How the code is emitted.
+#[derive(Clone, Copy, Debug)]
+pub struct Options {
+    /// Compute matched chains two at a time ([`lanes`]); off, every operation is a scalar one.
+    /// Both give the same numbers bit for bit.
+    pub pair_chains: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options { pair_chains: true }
+    }
+}
+
 /// Derives and emits the code for `rig`; `source` names the geometry file in the output.
 pub fn generate(rig: &Rig, source: &str) -> Generated {
+    generate_with(rig, source, Options::default())
+}
+
+/// [`generate`] with explicit options.
+pub fn generate_with(rig: &Rig, source: &str, options: Options) -> Generated {
     let start = Instant::now();
     let equations = lagrange::derive(rig);
-    let code = emit::emit(rig, &equations, source);
+    let pairing = if options.pair_chains { lanes::pair_equations(&equations) } else { lanes::Pairing::default() };
+    let code = emit::emit(rig, &equations, &pairing, source);
     let graph = &equations.graph;
     let mut roots: Vec<_> = equations.chains.iter().flat_map(|c| [c.s, c.s_dot, c.s_ddot]).collect();
     roots.extend(equations.chains.iter().flat_map(|c| c.jacobian_row));
@@ -49,6 +69,7 @@ pub fn generate(rig: &Rig, source: &str) -> Generated {
         rig: rig.name.clone(),
         evaluate: report::OpCounts::of(graph, &roots),
         positions: report::OpCounts::of(graph, &positions),
+        lanes: report::LaneCounts::of(&pairing),
         graph_nodes: graph.len(),
         lines: code.lines().count(),
         generation_seconds: start.elapsed().as_secs_f64(),

@@ -15,6 +15,9 @@ struct Args {
     /// Print only the report, not the code.
     #[arg(long)]
     report_only: bool,
+    /// Emit every operation as a scalar one, without pairing chains (same numbers, slower).
+    #[arg(long)]
+    one_lane: bool,
 }
 
 fn main() -> ExitCode {
@@ -26,7 +29,8 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let generated = psu6_codegen::generate(&rig, &args.geometry.display().to_string());
+    let options = psu6_codegen::Options { pair_chains: !args.one_lane };
+    let generated = psu6_codegen::generate_with(&rig, &args.geometry.display().to_string(), options);
     if !args.report_only {
         println!("{}", generated.code);
     }

@@ -3,6 +3,7 @@
 use std::fmt;
 
 use crate::expr::{Expr, Graph, Node};
+use crate::lanes::{PairOp, Pairing};
 
 /// Flops of the emitted `solve_transposed`: 6 divisions, 155 in the elimination, 36 in the back substitution
 /// (the singularity test's 36 magnitudes and their maximum are comparisons, not counted).
@@ -46,6 +47,35 @@ impl OpCounts {
     }
 }
 
+/// What the two-lane code does in pairs.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct LaneCounts {
+    /// Matched chains, 1-based.
+    pub matching: Vec<(usize, usize)>,
+    /// Two-lane operations, and the flops they do (two per operation and lane pair).
+    pub operations: usize,
+    pub flops: usize,
+}
+
+impl LaneCounts {
+    pub fn of(pairing: &Pairing) -> LaneCounts {
+        let flops_per_lane: usize = pairing
+            .used
+            .iter()
+            .map(|&id| match pairing.pairs[id].op {
+                PairOp::Neg(_) => 0,
+                PairOp::Powi(_, n) => n.unsigned_abs() as usize - 1,
+                _ => 1,
+            })
+            .sum();
+        LaneCounts {
+            matching: pairing.matching.iter().map(|&(a, b)| (a + 1, b + 1)).collect(),
+            operations: pairing.used.len(),
+            flops: 2 * flops_per_lane,
+        }
+    }
+}
+
 /// What `psu6-codegen` reports for one geometry.
 #[derive(Clone, Debug)]
 pub struct Report {
@@ -53,6 +83,7 @@ pub struct Report {
     /// Everything `evaluate` needs, before the 6×6 solve.
     pub evaluate: OpCounts,
     pub positions: OpCounts,
+    pub lanes: LaneCounts,
     pub graph_nodes: usize,
     pub lines: usize,
     pub generation_seconds: f64,
@@ -72,6 +103,17 @@ impl fmt::Display for Report {
             e.adds, e.muls, e.divs, e.sqrts, e.sin_cos, e.negs
         )?;
         writeln!(f, "  flops: {} + {} in the 6×6 solve = {}", e.flops(), SOLVE_FLOPS, e.flops() + SOLVE_FLOPS)?;
+        let lanes = &self.lanes;
+        if lanes.operations > 0 {
+            let chains: Vec<String> = lanes.matching.iter().map(|(a, b)| format!("{a}+{b}")).collect();
+            writeln!(
+                f,
+                "  two lanes (chains {}): {} of the flops in {} paired operations",
+                chains.join(", "),
+                lanes.flops,
+                lanes.operations
+            )?;
+        }
         write!(f, "slider_positions: {} flops", self.positions.flops())
     }
 }

@@ -1,0 +1,90 @@
+//! Matching chains and pairing their operations.
+
+use psu6_codegen::expr::Graph;
+use psu6_codegen::lanes::{pair_chains, pair_equations, Operand, PairOp};
+use psu6_model::Rig;
+
+#[test]
+fn isomorphic_expressions_pair_with_their_constants_per_lane() {
+    let mut g = Graph::new();
+    let (x, y) = (g.symbol("x"), g.symbol("y"));
+    let lane = |g: &mut Graph, c: f64, d: f64| {
+        let cx = g.constant(c);
+        let cx = g.mul(cx, x);
+        let dy = g.constant(d);
+        let dy = g.mul(dy, y);
+        let sum = g.add(cx, dy);
+        g.sqrt(sum)
+    };
+    let (a, b) = (lane(&mut g, 2.0, 3.0), lane(&mut g, 5.0, 7.0));
+    let pairing = pair_chains(&g, &[vec![a], vec![b]]);
+    assert_eq!(pairing.matching, vec![(0, 1)]);
+    assert_eq!(pairing.used.len(), 4, "two products, their sum and its root");
+    let (root, lane_of_a) = pairing.owner[&a];
+    assert_eq!((lane_of_a, pairing.owner[&b]), (0, (root, 1)));
+    let PairOp::Sqrt(Operand::Pair(sum)) = pairing.pairs[root].op else { panic!("{:?}", pairing.pairs[root]) };
+    let PairOp::Add(Operand::Pair(first), Operand::Pair(_)) = pairing.pairs[sum].op else { panic!() };
+    let PairOp::Mul(Operand::Constants(c, d), Operand::Shared(shared)) = pairing.pairs[first].op else { panic!() };
+    assert_eq!((c, d, shared), (2.0, 5.0, x));
+}
+
+#[test]
+fn commutative_operands_pair_in_either_order() {
+    let mut g = Graph::new();
+    let (x, y) = (g.symbol("x"), g.symbol("y"));
+    let scaled = |g: &mut Graph, c: f64, v| {
+        let c = g.constant(c);
+        g.mul(c, v)
+    };
+    // 2x + 3y in one lane, 7y + 5x in the other, built so that the operands sort crosswise.
+    let (two_x, three_y) = (scaled(&mut g, 2.0, x), scaled(&mut g, 3.0, y));
+    let a = g.add(two_x, three_y);
+    let (seven_y, five_x) = (scaled(&mut g, 7.0, y), scaled(&mut g, 5.0, x));
+    let b = g.add(seven_y, five_x);
+    let pairing = pair_chains(&g, &[vec![a], vec![b]]);
+    let (id, _) = pairing.owner[&a];
+    let PairOp::Add(Operand::Pair(p), Operand::Pair(q)) = pairing.pairs[id].op else { panic!() };
+    assert_eq!((pairing.pairs[p].lanes, pairing.pairs[q].lanes), ([two_x, five_x], [three_y, seven_y]));
+
+    // A shared operand sorted crosswise: m + s in one lane, s + m' in the other.
+    let m = scaled(&mut g, 2.0, y);
+    let s = g.sqrt(x);
+    let m2 = scaled(&mut g, 9.0, y);
+    let (a, b) = (g.add(m, s), g.add(s, m2));
+    let pairing = pair_chains(&g, &[vec![a], vec![b]]);
+    let (id, _) = pairing.owner[&a];
+    let PairOp::Add(Operand::Pair(p), Operand::Shared(shared)) = pairing.pairs[id].op else { panic!() };
+    assert_eq!((pairing.pairs[p].lanes, shared), ([m, m2], s));
+}
+
+#[test]
+fn results_that_differ_do_not_pair_but_matching_parts_below_do() {
+    let mut g = Graph::new();
+    let (x, y, z) = (g.symbol("x"), g.symbol("y"), g.symbol("z"));
+    let (two, five) = (g.constant(2.0), g.constant(5.0));
+    let (a1, b1) = (g.mul(two, x), g.mul(five, x));
+    // Different symbols cannot share a register without gathering them; the products can.
+    let (a, b) = (g.add(a1, y), g.add(b1, z));
+    let pairing = pair_chains(&g, &[vec![a], vec![b]]);
+    assert!(!pairing.owner.contains_key(&a) && !pairing.owner.contains_key(&b));
+    assert_eq!(pairing.owner.get(&a1).map(|&(_, lane)| lane), Some(0));
+    assert_eq!(pairing.owner.get(&b1).map(|&(_, lane)| lane), Some(1));
+    // A different operation does not pair at all, nor below.
+    let c = g.mul(b1, y);
+    let pairing = pair_chains(&g, &[vec![a], vec![c]]);
+    assert!(pairing.used.is_empty());
+}
+
+#[test]
+fn the_wind_tunnel_rig_pairs_chains_of_equal_branch() {
+    // Branches +1, −1, −1, +1, −1, −1: s = d·w ± root differ in shape, so 1 and 4 must pair.
+    let eq = psu6_codegen::lagrange::derive(&Rig::wind_tunnel());
+    let pairing = pair_equations(&eq);
+    assert_eq!(pairing.matching.len(), 3);
+    assert!(pairing.matching.contains(&(0, 3)), "{:?}", pairing.matching);
+    for c in &eq.chains {
+        for e in [c.s, c.s_dot, c.s_ddot, c.joint_force[0], c.jacobian_row[4]] {
+            assert!(pairing.owner.contains_key(&e), "every chain result is paired");
+        }
+    }
+}
