@@ -1,6 +1,6 @@
 //! Generates the rig's code into OUT_DIR: `rig.rs` from PSU6_GEOMETRY (default: the wind-tunnel
-//! rig); for the tests, which compile them beside it, `rig_one_lane.rs` (the same rig without
-//! paired chains) and `skew_rig.rs` from the test geometry.
+//! rig); for the tests, which compile them beside it, `skew_rig.rs` from the test geometry and
+//! `*_one_lane.rs`, the same two rigs without paired chains.
 
 use std::path::{Path, PathBuf};
 
@@ -27,5 +27,7 @@ fn main() {
     let (paired, one_lane) = (psu6_codegen::Options::default(), psu6_codegen::Options { pair_chains: false });
     generate(&geometry, &out.join("rig.rs"), paired);
     generate(&geometry, &out.join("rig_one_lane.rs"), one_lane);
-    generate(&manifest.join("tests/skew_rig.toml"), &out.join("skew_rig.rs"), paired);
+    let skew = manifest.join("tests/skew_rig.toml");
+    generate(&skew, &out.join("skew_rig.rs"), paired);
+    generate(&skew, &out.join("skew_rig_one_lane.rs"), one_lane);
 }

@@ -161,14 +161,15 @@ impl Substitution {
     }
 }
 
-/// Evaluates `roots` with `value(symbol)` for every symbol (for tests and checks, not speed).
+/// Evaluates `roots` with `value(symbol)` for every input symbol (for tests and checks, not
+/// speed); lane constants have their own values.
 pub fn evaluate(graph: &Graph, roots: &[Expr], value: impl Fn(Symbol) -> f64) -> Vec<f64> {
     let mut values: HashMap<Expr, f64> = HashMap::new();
     for e in graph.reachable(roots) {
         let get = |x: Expr| values[&x];
         let v = match graph.node(e) {
             Node::Const(bits) => f64::from_bits(bits),
-            Node::Symbol(s) => value(s),
+            Node::Symbol(s) => graph.symbol_value(s).unwrap_or_else(|| value(s)),
             Node::Add(a, b) => get(a) + get(b),
             Node::Sub(a, b) => get(a) - get(b),
             Node::Mul(a, b) => get(a) * get(b),

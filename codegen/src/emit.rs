@@ -145,7 +145,7 @@ impl<'a> Body<'a> {
             tokens: TokenStream::new(),
         };
         for &e in &needed {
-            if let Node::Symbol(s) = graph.node(e) {
+            if let (true, Node::Symbol(s)) = (graph.is_input(e), graph.node(e)) {
                 let ident = format_ident!("{}", graph.symbol_name(s));
                 let source = &sources[&e];
                 body.tokens.extend(quote!(let #ident = #source;));
@@ -182,7 +182,7 @@ impl<'a> Body<'a> {
     /// The token for `e` as a scalar operand: a literal, or the name of a symbol or temporary,
     /// emitting it (or reading it out of its pair) first if needed.
     fn scalar(&mut self, e: Expr) -> TokenStream {
-        if let Some(value) = self.graph.as_const(e) {
+        if let Some(value) = self.graph.known_value(e) {
             return literal(value);
         }
         if let Some(ident) = self.idents.get(&e) {
@@ -279,7 +279,7 @@ impl<'a> Body<'a> {
 
     /// `e` in both lanes, emitted once.
     fn splat(&mut self, e: Expr) -> TokenStream {
-        if let Some(value) = self.graph.as_const(e) {
+        if let Some(value) = self.graph.known_value(e) {
             let value = literal(value);
             return quote!(Pair::splat(#value));
         }
@@ -397,7 +397,7 @@ impl Emitter<'_> {
     /// The finiteness check of every input the roots read: one branch on the hot path.
     fn finiteness_check(&self, roots: &[Expr]) -> TokenStream {
         let graph = &self.eq.graph;
-        let symbols: Vec<Expr> = graph.reachable(roots).into_iter().filter(|&e| graph.as_symbol(e).is_some()).collect();
+        let symbols: Vec<Expr> = graph.reachable(roots).into_iter().filter(|&e| graph.is_input(e)).collect();
         let reads: Vec<TokenStream> = symbols.iter().map(|e| self.sources[e].clone()).collect();
         let labels: Vec<&String> = symbols.iter().map(|e| &self.labels[e]).collect();
         let (last_label, first_labels) = labels.split_last().expect("every function reads an input");

@@ -62,6 +62,8 @@ pub struct Graph {
     nodes: Vec<Node>,
     index: HashMap<Node, Expr>,
     symbol_names: Vec<String>,
+    /// Values of the symbols that stand for a known number (see [`Graph::lane_constant`]).
+    symbol_values: HashMap<Symbol, f64>,
 }
 
 impl Graph {
@@ -109,6 +111,50 @@ impl Graph {
     /// The node `node`, if the graph has it.
     pub fn find(&self, node: Node) -> Option<Expr> {
         self.index.get(&node).copied()
+    }
+
+    /// A known number kept as a symbol, so that expressions with different numbers in this place
+    /// keep the same shape (two chains computed side by side); emitted as its literal.
+    pub fn lane_constant(&mut self, name: &str, value: f64) -> Expr {
+        assert!(value.is_finite(), "constants are finite, got {value}");
+        let e = self.symbol(name);
+        let s = self.as_symbol(e).expect("a symbol");
+        self.symbol_values.insert(s, value);
+        e
+    }
+
+    /// The number a [`Graph::lane_constant`] stands for; None for inputs.
+    pub fn symbol_value(&self, s: Symbol) -> Option<f64> {
+        self.symbol_values.get(&s).copied()
+    }
+
+    /// The number `e` stands for when it is made of constants and lane constants alone, by the
+    /// same correctly rounded operations the emitted code would do (no sin or cos, whose
+    /// library results may differ between build and target).
+    pub fn known_value(&self, e: Expr) -> Option<f64> {
+        let known = |x: Expr| self.known_value(x);
+        match self.node(e) {
+            Node::Const(bits) => Some(f64::from_bits(bits)),
+            Node::Symbol(s) => self.symbol_value(s),
+            Node::Add(a, b) => Some(known(a)? + known(b)?),
+            Node::Sub(a, b) => Some(known(a)? - known(b)?),
+            Node::Mul(a, b) => Some(known(a)? * known(b)?),
+            Node::Div(a, b) => Some(known(a)? / known(b)?),
+            Node::Neg(a) => Some(-known(a)?),
+            Node::Powi(a, n) => {
+                // As emitted: repeated products, then one division for a negative power.
+                let a = known(a)?;
+                let product = (1..n.unsigned_abs()).fold(a, |p, _| p * a);
+                Some(if n < 0 { 1.0 / product } else { product })
+            }
+            Node::Sqrt(a) => Some(known(a)?.sqrt()),
+            Node::Sin(_) | Node::Cos(_) => None,
+        }
+    }
+
+    /// Whether `e` is an input: a symbol that is not a lane constant.
+    pub fn is_input(&self, e: Expr) -> bool {
+        self.as_symbol(e).is_some_and(|s| self.symbol_value(s).is_none())
     }
 
     pub fn as_symbol(&self, e: Expr) -> Option<Symbol> {

@@ -64,6 +64,16 @@ pub struct Equations {
     pub generalized_force: [Expr; 6],
 }
 
+impl Equations {
+    /// Everything `evaluate` returns but the forces, and the generalized forces they solve from.
+    pub fn results(&self) -> Vec<Expr> {
+        let mut roots: Vec<Expr> = self.chains.iter().flat_map(|c| [c.s, c.s_dot, c.s_ddot]).collect();
+        roots.extend(self.chains.iter().flat_map(|c| c.jacobian_row));
+        roots.extend(self.generalized_force);
+        roots
+    }
+}
+
 fn symbols<const N: usize>(g: &mut Graph, names: [&str; N], suffix: &str) -> [Expr; N] {
     names.map(|name| g.symbol(&format!("{name}{suffix}")))
 }
@@ -85,8 +95,15 @@ fn euler_lagrange<const N: usize>(
     })
 }
 
-/// Builds the equations of `rig`.
+/// Builds the equations of `rig`, every number folded in.
 pub fn derive(rig: &Rig) -> Equations {
+    derive_for_lanes(rig, &[])
+}
+
+/// Builds the equations of `rig` so that the chains of each pair in `matching` (0-based) have
+/// the same shape: a number that differs between the two stays a [`Graph::lane_constant`]
+/// instead of being folded in. Numbers equal in both, zeros and ones among them, still fold.
+pub fn derive_for_lanes(rig: &Rig, matching: &[(usize, usize)]) -> Equations {
     let mut g = Graph::new();
     let inputs = Inputs {
         q: symbols(&mut g, POSE, ""),
@@ -141,10 +158,19 @@ pub fn derive(rig: &Rig) -> Equations {
     pull_back(&mut g, &com, &com_force);
 
     let mut chains = Vec::with_capacity(6);
-    for chain in &rig.chains {
-        let joint = vector::constant(&mut g, &chain.joint);
-        let point = motion.carry(&mut g, &o0, &joint);
-        let local = point_space.chain(&mut g, rig, chain);
+    for k in 0..rig.chains.len() {
+        let partner = matching.iter().find_map(|&(a, b)| {
+            if a == k {
+                Some(b)
+            } else if b == k {
+                Some(a)
+            } else {
+                None
+            }
+        });
+        let numbers = ChainNumbers::new(&mut g, rig, k, partner);
+        let point = motion.carry(&mut g, &o0, &numbers.joint);
+        let local = point_space.chain(&mut g, rig, &numbers);
         let mut at_joint = point_space.at(&g, &point);
         let mut bind = |e: Expr| at_joint.apply(&mut g, e);
         let (discriminant, root, s, s_dot, s_ddot) =
@@ -284,6 +310,63 @@ fn generalized_load(g: &mut Graph, inputs: &Inputs, motion: &PlatformMotion, axe
     std::array::from_fn(|j| Derivative::partial(g, qd[j]).apply(g, power))
 }
 
+/// A chain's numbers as its equations see them.
+#[derive(Clone, Copy)]
+struct ChainNumbers {
+    rail_point: Vec3,
+    direction: Vec3,
+    /// U in platform axes.
+    joint: Vec3,
+    branch: Expr,
+    minus_branch: Expr,
+    /// −(m_slider + (1−f)·m_strut)·(g·d): the slider's and strut's weight along the rail.
+    rail_weight: Expr,
+}
+
+impl ChainNumbers {
+    /// Chain `k`'s numbers; where `partner`'s differ, lane constants named after chain and key.
+    fn new(g: &mut Graph, rig: &Rig, k: usize, partner: Option<usize>) -> ChainNumbers {
+        let values = |c: usize| {
+            let chain = &rig.chains[c];
+            let (m_slider, m_strut, f) = (rig.slider_mass, rig.strut.mass, rig.strut.com_fraction);
+            let rail_weight = -(m_slider + (1.0 - f) * m_strut) * rig.gravity.dot(&chain.rail_direction);
+            let (p, d, j) = (&chain.rail_point, &chain.rail_direction, &chain.joint);
+            [p.x, p.y, p.z, d.x, d.y, d.z, j.x, j.y, j.z, chain.branch, -chain.branch, rail_weight]
+        };
+        const NAMES: [&str; 12] = [
+            "rail_point_x",
+            "rail_point_y",
+            "rail_point_z",
+            "rail_direction_x",
+            "rail_direction_y",
+            "rail_direction_z",
+            "joint_x",
+            "joint_y",
+            "joint_z",
+            "branch",
+            "minus_branch",
+            "rail_weight",
+        ];
+        let own = values(k);
+        let other = partner.map(values).unwrap_or(own);
+        let n: [Expr; 12] = std::array::from_fn(|i| {
+            if own[i] == other[i] {
+                g.constant(own[i])
+            } else {
+                g.lane_constant(&format!("chain_{}_{}", k + 1, NAMES[i]), own[i])
+            }
+        });
+        ChainNumbers {
+            rail_point: [n[0], n[1], n[2]],
+            direction: [n[3], n[4], n[5]],
+            joint: [n[6], n[7], n[8]],
+            branch: n[9],
+            minus_branch: n[10],
+            rail_weight: n[11],
+        }
+    }
+}
+
 /// Symbols of a point's own coordinates: p, its rate and acceleration.
 struct PointSpace {
     p: Vec3,
@@ -341,10 +424,9 @@ impl PointSpace {
     }
 
     /// One chain's equations in the coordinates of its universal joint U.
-    fn chain(&self, g: &mut Graph, rig: &Rig, chain: &psu6_model::Chain) -> ChainLocal {
+    fn chain(&self, g: &mut Graph, rig: &Rig, numbers: &ChainNumbers) -> ChainLocal {
         let strut = &rig.strut;
-        let rail_point = vector::constant(g, &chain.rail_point);
-        let direction = vector::constant(g, &chain.rail_direction);
+        let ChainNumbers { rail_point, direction, branch, minus_branch, rail_weight, .. } = *numbers;
 
         // Inverse position: w = U − P, s = d·w + branch·√((d·w)² − |w|² + l²).
         let w = vector::sub(g, &self.p, &rail_point);
@@ -355,7 +437,6 @@ impl PointSpace {
         let length2 = g.constant(strut.length * strut.length);
         let discriminant = g.sub(length2, distance2);
         let root = g.sqrt(discriminant);
-        let branch = g.constant(chain.branch);
         let signed_root = g.mul(branch, root);
         let s = g.add(along, signed_root);
         let s_gradient: Vec3 = calculus::gradient(g, s, &self.p).try_into().expect("three partials");
@@ -371,7 +452,6 @@ impl PointSpace {
         let numerator = g.add(n_u_ddot, n_dot2);
         let one = g.one();
         let inverse_root = g.div(one, root);
-        let minus_branch = g.constant(-chain.branch);
         let scaled = g.mul(minus_branch, numerator);
         let s_ddot = g.mul(scaled, inverse_root);
 
@@ -394,7 +474,6 @@ impl PointSpace {
         let kinetic_terms = [g.mul(a, sigma_dot2), g.mul(b, sigma_dot_rail_speed), g.mul(c, joint_speed2)];
         let kinetic = g.sum(kinetic_terms);
         // P = −m_slider·g·B − m_strut·g·C = −(m_slider + (1−f)m_strut)(g·d)·s − f·m_strut·g·U + const.
-        let rail_weight = g.constant(-(m_slider + (1.0 - f) * m_strut) * rig.gravity.dot(&chain.rail_direction));
         let joint_weight = vector::constant(g, &(-f * m_strut * rig.gravity));
         let rail_term = g.mul(rail_weight, sigma);
         let joint_term = vector::dot(g, &joint_weight, &self.p);

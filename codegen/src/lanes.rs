@@ -72,7 +72,7 @@ impl Matcher<'_> {
         if a == b {
             return Some(Operand::Shared(a));
         }
-        if let (Some(x), Some(y)) = (self.graph.as_const(a), self.graph.as_const(b)) {
+        if let (Some(x), Some(y)) = (self.graph.known_value(a), self.graph.known_value(b)) {
             return Some(Operand::Constants(x, y));
         }
         if let Some(&known) = self.memo.get(&(a, b)) {
@@ -148,15 +148,24 @@ impl Matcher<'_> {
 /// The pairs for `eq`: every result a chain has on its own (guards, motion, Jacobian row, and
 /// the force and moment it needs at its joint).
 pub fn pair_equations(eq: &Equations) -> Pairing {
-    let results: Vec<Vec<Expr>> = eq
-        .chains
+    pair_chains(&eq.graph, &chain_results(eq))
+}
+
+fn chain_results(eq: &Equations) -> Vec<Vec<Expr>> {
+    eq.chains
         .iter()
         .map(|c| {
             let scalars = [c.discriminant, c.root, c.s, c.s_dot, c.s_ddot];
             scalars.into_iter().chain(c.jacobian_row).chain(c.joint_force).chain(c.joint_moment).collect()
         })
-        .collect();
-    pair_chains(&eq.graph, &results)
+        .collect()
+}
+
+impl Pairing {
+    /// Whether every chain result of `eq` is computed in a pair.
+    pub fn pairs_every_result(&self, eq: &Equations) -> bool {
+        chain_results(eq).iter().flatten().all(|e| self.owner.contains_key(e) || eq.graph.known_value(*e).is_some())
+    }
 }
 
 /// Pairs the chains whose `results` (one list per chain, same order) match best, and finds the

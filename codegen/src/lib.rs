@@ -49,6 +49,29 @@ impl Default for Options {
     }
 }
 
+/// The equations to emit and their pairs. With every number folded in, chains whose numbers
+/// differ in where they are zero differ in shape and pair only in part; then the equations are
+/// derived again with lane constants where the matched chains' numbers differ, and the cheaper
+/// of the two is kept (fewer flops left scalar plus paired operations).
+fn equations_for_lanes(rig: &Rig) -> (lagrange::Equations, lanes::Pairing) {
+    let folded = lagrange::derive(rig);
+    let folded_pairs = lanes::pair_equations(&folded);
+    if folded_pairs.pairs_every_result(&folded) {
+        return (folded, folded_pairs);
+    }
+    let uniform = lagrange::derive_for_lanes(rig, &folded_pairs.matching);
+    let uniform_pairs = lanes::pair_equations(&uniform);
+    let cost = |eq: &lagrange::Equations, pairing: &lanes::Pairing| {
+        let lanes = report::LaneCounts::of(pairing);
+        report::OpCounts::of(&eq.graph, &eq.results()).flops() - lanes.flops + lanes.operations
+    };
+    if cost(&uniform, &uniform_pairs) < cost(&folded, &folded_pairs) {
+        (uniform, uniform_pairs)
+    } else {
+        (folded, folded_pairs)
+    }
+}
+
 /// Derives and emits the code for `rig`; `source` names the geometry file in the output.
 pub fn generate(rig: &Rig, source: &str) -> Generated {
     generate_with(rig, source, Options::default())
@@ -57,13 +80,11 @@ pub fn generate(rig: &Rig, source: &str) -> Generated {
 /// [`generate`] with explicit options.
 pub fn generate_with(rig: &Rig, source: &str, options: Options) -> Generated {
     let start = Instant::now();
-    let equations = lagrange::derive(rig);
-    let pairing = if options.pair_chains { lanes::pair_equations(&equations) } else { lanes::Pairing::default() };
+    let (equations, pairing) = equations_for_lanes(rig);
+    let pairing = if options.pair_chains { pairing } else { lanes::Pairing::default() };
     let code = emit::emit(rig, &equations, &pairing, source);
     let graph = &equations.graph;
-    let mut roots: Vec<_> = equations.chains.iter().flat_map(|c| [c.s, c.s_dot, c.s_ddot]).collect();
-    roots.extend(equations.chains.iter().flat_map(|c| c.jacobian_row));
-    roots.extend(equations.generalized_force);
+    let roots = equations.results();
     let positions: Vec<_> = equations.chains.iter().map(|c| c.s).collect();
     let report = report::Report {
         rig: rig.name.clone(),

@@ -26,6 +26,9 @@ impl OpCounts {
         let mut counts = OpCounts::default();
         let order = graph.reachable(roots);
         for &e in &order {
+            if graph.known_value(e).is_some() {
+                continue; // emitted as a literal
+            }
             match graph.node(e) {
                 Node::Const(_) | Node::Symbol(_) => {}
                 Node::Add(..) | Node::Sub(..) => counts.adds += 1,

@@ -3,6 +3,12 @@
 //!
 //! Print the code with `cargo run -p psu6-codegen -- --geometry FILE`.
 
-#![allow(clippy::excessive_precision, clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord, clippy::eq_op)]
+#![allow(
+    clippy::excessive_precision,
+    clippy::needless_range_loop,
+    clippy::neg_cmp_op_on_partial_ord,
+    clippy::eq_op,
+    clippy::neg_multiply
+)]
 
 include!(concat!(env!("OUT_DIR"), "/rig.rs"));

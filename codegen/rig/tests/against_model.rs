@@ -10,6 +10,7 @@ use psu6_model::{KinematicsError, Motion, PlatformInertia, Rig, Wrench};
     clippy::needless_range_loop,
     clippy::neg_cmp_op_on_partial_ord,
     clippy::eq_op,
+    clippy::neg_multiply,
     dead_code
 )]
 mod skew_rig {
