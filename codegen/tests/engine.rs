@@ -130,3 +130,38 @@ fn substitution_replaces_symbols_by_expressions() {
     let want = eval2(&g, f, 0.8, 1.3 * 1.3);
     assert!((got - want).abs() < 1e-15 * want.abs(), "{got} vs {want}");
 }
+
+#[test]
+fn lane_constants_keep_their_place_but_evaluate_to_their_numbers() {
+    let mut g = Graph::new();
+    let x = g.symbol("x");
+    let (c, d) = (g.lane_constant("c", 0.25), g.lane_constant("d", 0.25));
+    assert_ne!(c, d, "two lane constants of equal value stay two places");
+    assert!(!g.is_input(c) && g.is_input(x));
+    let cx = g.mul(c, x);
+    let e = g.add(cx, d);
+    assert_eq!(evaluate(&g, &[e], |_| 2.0)[0], 0.75);
+    // Not an input: no derivative, and no finiteness check in emitted code.
+    let dc = Derivative::partial(&mut g, x).apply(&mut g, c);
+    assert!(g.is_const(dc, 0.0));
+    let dx = Derivative::partial(&mut g, x).apply(&mut g, e);
+    assert_eq!(dx, c);
+}
+
+#[test]
+fn known_values_fold_exactly_and_stop_at_inputs_and_trigonometry() {
+    let mut g = Graph::new();
+    let x = g.symbol("x");
+    let (c, three) = (g.lane_constant("c", 0.1), g.constant(3.0));
+    let product = g.mul(c, three);
+    let root = g.sqrt(product);
+    let inverse_square = g.powi(root, -2);
+    assert_eq!(g.known_value(product), Some(0.1 * 3.0));
+    assert_eq!(g.known_value(root), Some((0.1f64 * 3.0).sqrt()));
+    let r = (0.1f64 * 3.0).sqrt();
+    assert_eq!(g.known_value(inverse_square), Some(1.0 / (r * r)));
+    let with_input = g.add(product, x);
+    assert_eq!(g.known_value(with_input), None);
+    let sine = g.sin(c);
+    assert_eq!(g.known_value(sine), None);
+}
