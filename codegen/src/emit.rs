@@ -1,10 +1,10 @@
 //! Emission: the equations as straight-line Rust, built with `quote!` and printed once by
 //! prettyplease.
 //!
-//! Every operation of the DAG becomes one `let`; a function holds only the nodes its outputs
-//! reach, in topological order. Guards follow the node they test, so an unreachable pose or a
-//! strut perpendicular to its rail returns an error naming the chain before anything is divided
-//! by zero or rooted below zero.
+//! Every operation of the DAG becomes one `let` (two paired operations one `Pair` `let`, see
+//! [`crate::lanes`]); a function holds only the nodes its outputs reach, each after its
+//! operands. Guards follow the values they test, so an unreachable pose or a strut
+//! perpendicular to its rail returns an error naming the chain before any result is used.
 
 use std::collections::{HashMap, HashSet};
 
