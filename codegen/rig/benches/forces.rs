@@ -80,7 +80,7 @@ fn ratio() {
     let (rig, cases) = cases();
     let params = PlatformParams::DEFAULT;
     let (mut fast, mut slow) = (Vec::new(), Vec::new());
-    for _ in 0..31 {
+    for _ in 0..101 {
         let start = Instant::now();
         black_box(generated(&cases, &params));
         fast.push(start.elapsed().as_secs_f64() / cases.len() as f64);
