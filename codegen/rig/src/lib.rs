@@ -3,12 +3,26 @@
 //!
 //! Print the code with `cargo run -p psu6-codegen -- --geometry FILE`.
 
-#![allow(
-    clippy::excessive_precision,
-    clippy::needless_range_loop,
-    clippy::neg_cmp_op_on_partial_ord,
-    clippy::eq_op,
-    clippy::neg_multiply
-)]
+/// Compiles the generated file `$file` of this package's OUT_DIR as module `$module`, allowing
+/// the lints straight-line generated code trips: long literals, the `sum − sum` finiteness
+/// probe, `-1.0 * x` where a lane constant is −1, unused items of a rig's test copy.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! generated_module {
+    ($module:ident, $file:literal) => {
+        #[allow(
+            clippy::excessive_precision,
+            clippy::needless_range_loop,
+            clippy::neg_cmp_op_on_partial_ord,
+            clippy::eq_op,
+            clippy::neg_multiply,
+            dead_code
+        )]
+        mod $module {
+            include!(concat!(env!("OUT_DIR"), "/", $file));
+        }
+    };
+}
 
-include!(concat!(env!("OUT_DIR"), "/rig.rs"));
+generated_module!(rig, "rig.rs");
+pub use rig::*;

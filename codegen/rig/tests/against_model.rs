@@ -5,17 +5,7 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 use psu6_model::sample::{random_motion, SplitMix64};
 use psu6_model::{KinematicsError, Motion, PlatformInertia, Rig, Wrench};
 
-#[allow(
-    clippy::excessive_precision,
-    clippy::needless_range_loop,
-    clippy::neg_cmp_op_on_partial_ord,
-    clippy::eq_op,
-    clippy::neg_multiply,
-    dead_code
-)]
-mod skew_rig {
-    include!(concat!(env!("OUT_DIR"), "/skew_rig.rs"));
-}
+psu6_rig::generated_module!(skew_rig, "skew_rig.rs");
 
 /// One generated rig module, as the test sees it.
 trait Generated {

@@ -5,22 +5,9 @@
 use psu6_model::sample::{random_motion, SplitMix64};
 use psu6_model::Rig;
 
-macro_rules! generated {
-    ($($module:ident => $file:literal),*) => {$(
-        #[allow(
-            clippy::excessive_precision,
-            clippy::needless_range_loop,
-            clippy::neg_cmp_op_on_partial_ord,
-            clippy::eq_op,
-            clippy::neg_multiply,
-            dead_code
-        )]
-        mod $module {
-            include!(concat!(env!("OUT_DIR"), "/", $file));
-        }
-    )*};
-}
-generated!(one_lane => "rig_one_lane.rs", skew => "skew_rig.rs", skew_one_lane => "skew_rig_one_lane.rs");
+psu6_rig::generated_module!(one_lane, "rig_one_lane.rs");
+psu6_rig::generated_module!(skew, "skew_rig.rs");
+psu6_rig::generated_module!(skew_one_lane, "skew_rig_one_lane.rs");
 
 fn bits(values: &[f64]) -> Vec<u64> {
     values.iter().map(|v| v.to_bits()).collect()
