@@ -58,3 +58,40 @@ pub fn random_motion(rig: &Rig, rng: &mut SplitMix64) -> Motion {
         }
     }
 }
+
+/// q(t) = q0 + Σ a·sin(ωt + φ) per axis, three harmonics with random amplitudes, frequencies
+/// (about 0.7, 1.7, 2.7 Hz) and phases, small enough to stay inside a rig's workspace: a smooth
+/// 6-DOF motion with exact rates and accelerations.
+#[derive(Clone, Debug)]
+pub struct MultiSine {
+    offset: Vector6<f64>,
+    harmonics: Vec<(Vector6<f64>, f64, Vector6<f64>)>,
+}
+
+impl MultiSine {
+    pub fn random(rng: &mut SplitMix64) -> MultiSine {
+        use std::f64::consts::PI;
+        let offset = rng.vector6([0.02, 0.02, 0.02, 0.03, 0.03, 0.03]);
+        let harmonics = (0..3)
+            .map(|k| {
+                let amplitude = rng.vector6([0.02, 0.02, 0.02, 0.04, 0.04, 0.04]);
+                let frequency = 2.0 * PI * (0.7 + k as f64 + 0.3 * rng.symmetric());
+                (amplitude, frequency, rng.vector6([PI; 6]))
+            })
+            .collect();
+        MultiSine { offset, harmonics }
+    }
+
+    pub fn at(&self, t: f64) -> Motion {
+        let mut motion = Motion::at_rest(self.offset);
+        for (a, w, phase) in &self.harmonics {
+            for i in 0..6 {
+                let angle = w * t + phase[i];
+                motion.q[i] += a[i] * angle.sin();
+                motion.qd[i] += a[i] * w * angle.cos();
+                motion.qdd[i] -= a[i] * w * w * angle.sin();
+            }
+        }
+        motion
+    }
+}

@@ -4,7 +4,7 @@ use std::f64::consts::PI;
 
 use nalgebra::{Vector3, Vector6};
 use psu6_model::mobility::{gruebler_count, numeric_mobility};
-use psu6_model::sample::{random_motion, SplitMix64};
+use psu6_model::sample::{random_motion, MultiSine, SplitMix64};
 use psu6_model::{Motion, Rig, Wrench};
 
 fn relative_error(a: f64, b: f64, scale: f64) -> f64 {
@@ -116,7 +116,7 @@ fn jacobian_matches_central_differences_of_the_inverse_position() {
 fn slider_rates_are_time_derivatives_of_the_positions() {
     // ṡ and s̈ against differences of s along a smooth trajectory.
     let rig = Rig::wind_tunnel();
-    let trajectory = Trajectory::random(&mut SplitMix64::new(11));
+    let trajectory = MultiSine::random(&mut SplitMix64::new(11));
     let h = 1e-4;
     for k in 0..50 {
         let t = 0.04 * k as f64;
@@ -131,39 +131,6 @@ fn slider_rates_are_time_derivatives_of_the_positions() {
     }
 }
 
-/// q(t) = q0 + Σ a·sin(ωt + φ) per axis, three harmonics, inside the workspace.
-struct Trajectory {
-    offset: Vector6<f64>,
-    harmonics: Vec<(Vector6<f64>, f64, Vector6<f64>)>,
-}
-
-impl Trajectory {
-    fn random(rng: &mut SplitMix64) -> Trajectory {
-        let offset = rng.vector6([0.02, 0.02, 0.02, 0.03, 0.03, 0.03]);
-        let harmonics = (0..3)
-            .map(|k| {
-                let amplitude = rng.vector6([0.02, 0.02, 0.02, 0.04, 0.04, 0.04]);
-                let frequency = 2.0 * PI * (0.7 + k as f64 + 0.3 * rng.symmetric());
-                (amplitude, frequency, rng.vector6([PI; 6]))
-            })
-            .collect();
-        Trajectory { offset, harmonics }
-    }
-
-    fn at(&self, t: f64) -> Motion {
-        let mut motion = Motion::at_rest(self.offset);
-        for (a, w, phase) in &self.harmonics {
-            for i in 0..6 {
-                let angle = w * t + phase[i];
-                motion.q[i] += a[i] * angle.sin();
-                motion.qd[i] += a[i] * w * angle.cos();
-                motion.qdd[i] -= a[i] * w * w * angle.sin();
-            }
-        }
-        motion
-    }
-}
-
 fn check_power_balance(load: &Wrench, seed: u64) {
     let mut rig = Rig::wind_tunnel();
     let mut rng = SplitMix64::new(seed);
@@ -172,7 +139,7 @@ fn check_power_balance(load: &Wrench, seed: u64) {
     rig.platform.com += Vector3::new(0.05, 0.05, 0.05) * rng.symmetric();
     let platform = rig.platform.clone();
     for _ in 0..5 {
-        let trajectory = Trajectory::random(&mut rng);
+        let trajectory = MultiSine::random(&mut rng);
         let energy = |t: f64| rig.energies(&platform, &trajectory.at(t)).unwrap().total();
         let h = 1e-3;
         for k in 0..40 {
