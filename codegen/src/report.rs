@@ -6,7 +6,7 @@ use crate::expr::{Expr, Graph, Node};
 use crate::lanes::{PairOp, Pairing};
 
 /// Flops of the emitted `solve_transposed`: 6 divisions, 155 in the elimination, 36 in the back substitution
-/// (the singularity test's 36 magnitudes and their maximum are comparisons, not counted).
+/// (the singularity test on the six pivots' magnitudes is comparisons, not counted).
 pub const SOLVE_FLOPS: usize = 6 + 155 + 36;
 
 /// Counts of the operations that `roots` need, each shared node once.
