@@ -5,6 +5,9 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 use psu6_model::sample::{random_motion, SplitMix64};
 use psu6_model::{KinematicsError, Motion, PlatformInertia, Rig, Wrench};
 
+#[macro_use]
+mod common;
+
 psu6_rig::generated_module!(skew_rig, "skew_rig.rs");
 
 /// One generated rig module, as the test sees it.
@@ -30,20 +33,7 @@ macro_rules! generated {
         impl Generated for $name {
             type Params = $module::PlatformParams;
             fn params(p: &PlatformInertia) -> Self::Params {
-                use $module as m;
-                let i = &p.inertia;
-                m::PlatformParams {
-                    mass: p.mass,
-                    com_x: p.com.x,
-                    com_y: p.com.y,
-                    com_z: p.com.z,
-                    ixx: i[(0, 0)],
-                    iyy: i[(1, 1)],
-                    izz: i[(2, 2)],
-                    ixy: i[(0, 1)],
-                    ixz: i[(0, 2)],
-                    iyz: i[(1, 2)],
-                }
+                platform_params!($module, p)
             }
             fn evaluate(m: &Motion, load: &[f64; 6], p: &Self::Params) -> Result<Outputs, String> {
                 use $module as g;

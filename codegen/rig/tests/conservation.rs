@@ -10,6 +10,9 @@ use nalgebra::{Vector3, Vector6};
 use psu6_model::sample::{random_motion, MultiSine, SplitMix64};
 use psu6_model::{Motion, PlatformInertia, Rig, Wrench};
 
+#[macro_use]
+mod common;
+
 psu6_rig::generated_module!(skew_rig, "skew_rig.rs");
 
 /// A generated rig's `evaluate`: (s_dot, J, F) of a motion, load and platform.
@@ -18,19 +21,7 @@ type Evaluate = fn(&Motion, &Wrench, &PlatformInertia) -> ([f64; 6], [[f64; 6]; 
 macro_rules! evaluator {
     ($module:ident) => {
         |motion: &Motion, load: &Wrench, p: &PlatformInertia| {
-            let i = &p.inertia;
-            let params = $module::PlatformParams {
-                mass: p.mass,
-                com_x: p.com.x,
-                com_y: p.com.y,
-                com_z: p.com.z,
-                ixx: i[(0, 0)],
-                iyy: i[(1, 1)],
-                izz: i[(2, 2)],
-                ixy: i[(0, 1)],
-                ixz: i[(0, 2)],
-                iyz: i[(1, 2)],
-            };
+            let params = platform_params!($module, p);
             let load = [load.force.x, load.force.y, load.force.z, load.moment.x, load.moment.y, load.moment.z];
             let r = $module::evaluate(&motion.q.into(), &motion.qd.into(), &motion.qdd.into(), &load, &params)
                 .unwrap_or_else(|e| panic!("{e} at {motion:?}"));
