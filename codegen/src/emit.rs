@@ -14,7 +14,7 @@ use quote::{format_ident, quote};
 
 use crate::expr::{Expr, Graph, Node};
 use crate::lagrange::{Equations, PLATFORM_PARAMS, POSE};
-use crate::lanes::{LanePair, Operand, PairOp, Pairing};
+use crate::lanes::{LanePair, Operand, Pairing};
 
 /// A test on one value per chain, emitted as one branch once all six values are known, so the
 /// body stays one basic block for the scheduler; the cold path names the first failing chain.
@@ -127,10 +127,11 @@ impl<'a> Body<'a> {
             })
             .filter(|g| !g.values.is_empty())
             .collect();
+        let is_needed = |e: Option<Expr>| e.is_some_and(|e| needed.binary_search(&e).is_ok());
         let sin_and_cos = needed
             .iter()
             .filter_map(|&e| match graph.node(e) {
-                Node::Sin(a) if needed.iter().any(|&x| graph.node(x) == Node::Cos(a)) => Some(a),
+                Node::Sin(a) if is_needed(graph.find(Node::Cos(a))) => Some(a),
                 _ => None,
             })
             .collect();
@@ -224,54 +225,28 @@ impl<'a> Body<'a> {
         if let Some(ident) = self.pair_idents.get(&id) {
             return ident.clone();
         }
-        let LanePair { lanes: [a, b], op } = self.pairing.pairs[id].clone();
+        let LanePair { lanes: [a, b], operands } = self.pairing.pairs[id].clone();
         let ident = match (self.names.get(&a), self.names.get(&b)) {
             (Some(x), Some(y)) => format_ident!("{}_{}", x, y),
             _ => format_ident!("p{}_{}", a.index(), b.index()),
         };
-        let operand = |body: &mut Self, o: Operand| -> TokenStream {
-            match o {
-                Operand::Shared(e) => body.splat(e),
+        let operands: Vec<TokenStream> = operands
+            .into_iter()
+            .map(|o| match o {
+                Operand::Shared(e) => self.splat(e),
                 Operand::Constants(x, y) => {
                     let (x, y) = (literal(x), literal(y));
                     quote!(Pair::new(#x, #y))
                 }
                 Operand::Pair(child) => {
-                    let child = body.pair(child);
+                    let child = self.pair(child);
                     quote!(#child)
                 }
-            }
-        };
-        let value = match op {
-            PairOp::Add(x, y) => {
-                let (x, y) = (operand(self, x), operand(self, y));
-                quote!(#x + #y)
-            }
-            PairOp::Sub(x, y) => {
-                let (x, y) = (operand(self, x), operand(self, y));
-                quote!(#x - #y)
-            }
-            PairOp::Mul(x, y) => {
-                let (x, y) = (operand(self, x), operand(self, y));
-                quote!(#x * #y)
-            }
-            PairOp::Div(x, y) => {
-                let (x, y) = (operand(self, x), operand(self, y));
-                quote!(#x / #y)
-            }
-            PairOp::Neg(x) => {
-                let x = operand(self, x);
-                quote!(-#x)
-            }
-            PairOp::Powi(x, n) => {
-                let x = operand(self, x);
-                power(&x, n)
-            }
-            PairOp::Sqrt(x) => {
-                let x = operand(self, x);
-                quote!(#x.sqrt())
-            }
-        };
+            })
+            .collect();
+        // Lane 0's operation; its operands may be in the other order for + and ×, which are exact
+        // either way.
+        let value = written(self.graph.node(a), &operands);
         self.tokens.extend(quote!(let #ident = #value;));
         self.pair_idents.insert(id, ident.clone());
         ident
@@ -293,46 +268,11 @@ impl<'a> Body<'a> {
         quote!(#ident)
     }
 
+    /// The operation of `e` on scalar operands.
     fn value(&mut self, e: Expr) -> TokenStream {
-        match self.graph.node(e) {
-            Node::Const(_) | Node::Symbol(_) => self.scalar(e),
-            Node::Add(a, b) => {
-                let (a, b) = (self.scalar(a), self.scalar(b));
-                quote!(#a + #b)
-            }
-            Node::Sub(a, b) => {
-                let (a, b) = (self.scalar(a), self.scalar(b));
-                quote!(#a - #b)
-            }
-            Node::Mul(a, b) => {
-                let (a, b) = (self.scalar(a), self.scalar(b));
-                quote!(#a * #b)
-            }
-            Node::Div(a, b) => {
-                let (a, b) = (self.scalar(a), self.scalar(b));
-                quote!(#a / #b)
-            }
-            Node::Neg(a) => {
-                let a = self.scalar(a);
-                quote!(-#a)
-            }
-            Node::Powi(a, n) => {
-                let a = self.scalar(a);
-                power(&a, n)
-            }
-            Node::Sqrt(a) => {
-                let a = self.scalar(a);
-                quote!(#a.sqrt())
-            }
-            Node::Sin(a) => {
-                let a = self.scalar(a);
-                quote!(#a.sin())
-            }
-            Node::Cos(a) => {
-                let a = self.scalar(a);
-                quote!(#a.cos())
-            }
-        }
+        let node = self.graph.node(e);
+        let operands: Vec<TokenStream> = node.children().map(|c| self.scalar(c)).collect();
+        written(node, &operands)
     }
 
     fn array(&mut self, values: &[Expr]) -> TokenStream {
@@ -341,16 +281,31 @@ impl<'a> Body<'a> {
     }
 }
 
-/// `a`ⁿ as repeated products: exact and inline, unlike a library power.
-fn power(a: &TokenStream, n: i32) -> TokenStream {
-    let mut product = a.clone();
-    for _ in 1..n.unsigned_abs() {
-        product = quote!(#product * #a);
-    }
-    if n < 0 {
-        quote!(1.0 / (#product))
-    } else {
-        product
+/// `node`'s operation written on `operands` (scalars or pairs alike); a power as repeated
+/// products, exact and inline, unlike a library power.
+fn written(node: Node, operands: &[TokenStream]) -> TokenStream {
+    let (a, b) = (&operands[0], operands.get(1));
+    match node {
+        Node::Const(_) | Node::Symbol(_) => unreachable!("leaves are operands, not operations"),
+        Node::Add(..) => quote!(#a + #b),
+        Node::Sub(..) => quote!(#a - #b),
+        Node::Mul(..) => quote!(#a * #b),
+        Node::Div(..) => quote!(#a / #b),
+        Node::Neg(_) => quote!(-#a),
+        Node::Powi(_, n) => {
+            let mut product = a.clone();
+            for _ in 1..n.unsigned_abs() {
+                product = quote!(#product * #a);
+            }
+            if n < 0 {
+                quote!(1.0 / (#product))
+            } else {
+                product
+            }
+        }
+        Node::Sqrt(_) => quote!(#a.sqrt()),
+        Node::Sin(_) => quote!(#a.sin()),
+        Node::Cos(_) => quote!(#a.cos()),
     }
 }
 

@@ -20,31 +20,12 @@ pub enum Operand {
     Pair(usize),
 }
 
-/// A two-lane operation: lane 0 computes `lanes[0]`, lane 1 `lanes[1]`.
+/// A two-lane operation: lane 0 computes `lanes[0]`, lane 1 `lanes[1]`, both the same
+/// operation (lane 0's node says which) on `operands`.
 #[derive(Clone, Debug)]
 pub struct LanePair {
     pub lanes: [Expr; 2],
-    pub op: PairOp,
-}
-
-#[derive(Clone, Copy, Debug)]
-pub enum PairOp {
-    Add(Operand, Operand),
-    Sub(Operand, Operand),
-    Mul(Operand, Operand),
-    Div(Operand, Operand),
-    Neg(Operand),
-    Powi(Operand, i32),
-    Sqrt(Operand),
-}
-
-impl PairOp {
-    pub fn operands(&self) -> Vec<Operand> {
-        match *self {
-            PairOp::Add(a, b) | PairOp::Sub(a, b) | PairOp::Mul(a, b) | PairOp::Div(a, b) => vec![a, b],
-            PairOp::Neg(a) | PairOp::Powi(a, _) | PairOp::Sqrt(a) => vec![a],
-        }
-    }
+    pub operands: Vec<Operand>,
 }
 
 /// Which nodes are computed two at a time.
@@ -80,18 +61,18 @@ impl Matcher<'_> {
         }
         // A cycle is impossible (a DAG), but mark the pair as in progress all the same.
         self.memo.insert((a, b), None);
-        let op = match (self.graph.node(a), self.graph.node(b)) {
-            (Node::Add(a1, a2), Node::Add(b1, b2)) => self.commutative(a1, a2, b1, b2).map(|(x, y)| PairOp::Add(x, y)),
-            (Node::Mul(a1, a2), Node::Mul(b1, b2)) => self.commutative(a1, a2, b1, b2).map(|(x, y)| PairOp::Mul(x, y)),
-            (Node::Sub(a1, a2), Node::Sub(b1, b2)) => self.both(a1, b1, a2, b2).map(|(x, y)| PairOp::Sub(x, y)),
-            (Node::Div(a1, a2), Node::Div(b1, b2)) => self.both(a1, b1, a2, b2).map(|(x, y)| PairOp::Div(x, y)),
-            (Node::Neg(x), Node::Neg(y)) => self.operand(x, y).map(PairOp::Neg),
-            (Node::Powi(x, n), Node::Powi(y, m)) if n == m => self.operand(x, y).map(|o| PairOp::Powi(o, n)),
-            (Node::Sqrt(x), Node::Sqrt(y)) => self.operand(x, y).map(PairOp::Sqrt),
-            _ => None,
+        let (na, nb) = (self.graph.node(a), self.graph.node(b));
+        let operands = if !same_operation(na, nb) {
+            None
+        } else {
+            let (ca, cb): (Vec<Expr>, Vec<Expr>) = (na.children().collect(), nb.children().collect());
+            match na {
+                Node::Add(..) | Node::Mul(..) => self.commutative(ca[0], ca[1], cb[0], cb[1]).map(|(x, y)| vec![x, y]),
+                _ => ca.iter().zip(&cb).map(|(&x, &y)| self.operand(x, y)).collect(),
+            }
         };
-        let result = op.map(|op| {
-            self.pairs.push(LanePair { lanes: [a, b], op });
+        let result = operands.map(|operands| {
+            self.pairs.push(LanePair { lanes: [a, b], operands });
             Operand::Pair(self.pairs.len() - 1)
         });
         self.memo.insert((a, b), result);
@@ -136,7 +117,7 @@ impl Matcher<'_> {
 
     fn mark(&self, id: usize, used: &mut HashSet<usize>) {
         if used.insert(id) {
-            for operand in self.pairs[id].op.operands() {
+            for &operand in &self.pairs[id].operands {
                 if let Operand::Pair(child) = operand {
                     self.mark(child, used);
                 }
@@ -165,6 +146,16 @@ impl Pairing {
     /// Whether every chain result of `eq` is computed in a pair.
     pub fn pairs_every_result(&self, eq: &Equations) -> bool {
         chain_results(eq).iter().flatten().all(|e| self.owner.contains_key(e) || eq.graph.known_value(*e).is_some())
+    }
+}
+
+/// Whether `a` and `b` are one operation that a pair can compute: arithmetic of the same kind
+/// (and power). Leaves are operands, not operations; sin and cos have no two-lane form.
+fn same_operation(a: Node, b: Node) -> bool {
+    match (a, b) {
+        (Node::Powi(_, n), Node::Powi(_, m)) => n == m,
+        (Node::Const(_) | Node::Symbol(_) | Node::Sin(_) | Node::Cos(_), _) => false,
+        _ => std::mem::discriminant(&a) == std::mem::discriminant(&b),
     }
 }
 

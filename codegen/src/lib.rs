@@ -62,7 +62,7 @@ fn equations_for_lanes(rig: &Rig) -> (lagrange::Equations, lanes::Pairing) {
     let uniform = lagrange::derive_for_lanes(rig, &folded_pairs.matching);
     let uniform_pairs = lanes::pair_equations(&uniform);
     let cost = |eq: &lagrange::Equations, pairing: &lanes::Pairing| {
-        let lanes = report::LaneCounts::of(pairing);
+        let lanes = report::LaneCounts::of(&eq.graph, pairing);
         report::OpCounts::of(&eq.graph, &eq.results()).flops() - lanes.flops + lanes.operations
     };
     if cost(&uniform, &uniform_pairs) < cost(&folded, &folded_pairs) {
@@ -90,7 +90,7 @@ pub fn generate_with(rig: &Rig, source: &str, options: Options) -> Generated {
         rig: rig.name.clone(),
         evaluate: report::OpCounts::of(graph, &roots),
         positions: report::OpCounts::of(graph, &positions),
-        lanes: report::LaneCounts::of(&pairing),
+        lanes: report::LaneCounts::of(graph, &pairing),
         graph_nodes: graph.len(),
         lines: code.lines().count(),
         generation_seconds: start.elapsed().as_secs_f64(),

@@ -3,7 +3,7 @@
 use std::fmt;
 
 use crate::expr::{Expr, Graph, Node};
-use crate::lanes::{PairOp, Pairing};
+use crate::lanes::Pairing;
 
 /// Flops of the emitted `solve_transposed`: 6 divisions, 155 in the elimination, 36 in the back substitution
 /// (the singularity test on the six pivots' magnitudes is comparisons, not counted).
@@ -61,13 +61,14 @@ pub struct LaneCounts {
 }
 
 impl LaneCounts {
-    pub fn of(pairing: &Pairing) -> LaneCounts {
+    pub fn of(graph: &Graph, pairing: &Pairing) -> LaneCounts {
+        // Counted as `OpCounts` counts the scalar operation.
         let flops_per_lane: usize = pairing
             .used
             .iter()
-            .map(|&id| match pairing.pairs[id].op {
-                PairOp::Neg(_) => 0,
-                PairOp::Powi(_, n) => n.unsigned_abs() as usize - 1,
+            .map(|&id| match graph.node(pairing.pairs[id].lanes[0]) {
+                Node::Neg(_) => 0,
+                Node::Powi(_, n) => n.unsigned_abs() as usize - 1,
                 _ => 1,
             })
             .sum();

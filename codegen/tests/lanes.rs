@@ -1,8 +1,12 @@
 //! Matching chains and pairing their operations.
 
-use psu6_codegen::expr::Graph;
-use psu6_codegen::lanes::{pair_chains, pair_equations, Operand, PairOp};
+use psu6_codegen::expr::{Graph, Node};
+use psu6_codegen::lanes::{pair_chains, pair_equations, Operand, Pairing};
 use psu6_model::Rig;
+
+fn operands(pairing: &Pairing, id: usize) -> Vec<Operand> {
+    pairing.pairs[id].operands.clone()
+}
 
 #[test]
 fn isomorphic_expressions_pair_with_their_constants_per_lane() {
@@ -22,10 +26,12 @@ fn isomorphic_expressions_pair_with_their_constants_per_lane() {
     assert_eq!(pairing.used.len(), 4, "two products, their sum and its root");
     let (root, lane_of_a) = pairing.owner[&a];
     assert_eq!((lane_of_a, pairing.owner[&b]), (0, (root, 1)));
-    let PairOp::Sqrt(Operand::Pair(sum)) = pairing.pairs[root].op else { panic!("{:?}", pairing.pairs[root]) };
-    let PairOp::Add(Operand::Pair(first), Operand::Pair(_)) = pairing.pairs[sum].op else { panic!() };
-    let PairOp::Mul(Operand::Constants(c, d), Operand::Shared(shared)) = pairing.pairs[first].op else { panic!() };
-    assert_eq!((c, d, shared), (2.0, 5.0, x));
+    assert!(matches!(g.node(a), Node::Sqrt(_)));
+    let [Operand::Pair(sum)] = operands(&pairing, root)[..] else { panic!("{:?}", pairing.pairs[root]) };
+    assert!(matches!(g.node(pairing.pairs[sum].lanes[0]), Node::Add(..)));
+    let [Operand::Pair(first), Operand::Pair(_)] = operands(&pairing, sum)[..] else { panic!() };
+    assert!(matches!(g.node(pairing.pairs[first].lanes[0]), Node::Mul(..)));
+    assert_eq!(operands(&pairing, first), [Operand::Constants(2.0, 5.0), Operand::Shared(x)]);
 }
 
 #[test]
@@ -43,7 +49,7 @@ fn commutative_operands_pair_in_either_order() {
     let b = g.add(seven_y, five_x);
     let pairing = pair_chains(&g, &[vec![a], vec![b]]);
     let (id, _) = pairing.owner[&a];
-    let PairOp::Add(Operand::Pair(p), Operand::Pair(q)) = pairing.pairs[id].op else { panic!() };
+    let [Operand::Pair(p), Operand::Pair(q)] = operands(&pairing, id)[..] else { panic!() };
     assert_eq!((pairing.pairs[p].lanes, pairing.pairs[q].lanes), ([two_x, five_x], [three_y, seven_y]));
 
     // A shared operand sorted crosswise: m + s in one lane, s + m' in the other.
@@ -53,7 +59,7 @@ fn commutative_operands_pair_in_either_order() {
     let (a, b) = (g.add(m, s), g.add(s, m2));
     let pairing = pair_chains(&g, &[vec![a], vec![b]]);
     let (id, _) = pairing.owner[&a];
-    let PairOp::Add(Operand::Pair(p), Operand::Shared(shared)) = pairing.pairs[id].op else { panic!() };
+    let [Operand::Pair(p), Operand::Shared(shared)] = operands(&pairing, id)[..] else { panic!() };
     assert_eq!((pairing.pairs[p].lanes, shared), ([m, m2], s));
 }
 
