@@ -59,8 +59,6 @@ impl Matcher<'_> {
         if let Some(&known) = self.memo.get(&(a, b)) {
             return known;
         }
-        // A cycle is impossible (a DAG), but mark the pair as in progress all the same.
-        self.memo.insert((a, b), None);
         let (na, nb) = (self.graph.node(a), self.graph.node(b));
         let operands = if !same_operation(na, nb) {
             None
@@ -105,7 +103,7 @@ impl Matcher<'_> {
             Some(_) => {}
             None => {
                 let (na, nb) = (self.graph.node(a), self.graph.node(b));
-                if std::mem::discriminant(&na) == std::mem::discriminant(&nb) {
+                if same_operation(na, nb) {
                     let children: Vec<(Expr, Expr)> = na.children().zip(nb.children()).collect();
                     for (x, y) in children {
                         self.collect(x, y, used, seen);
