@@ -63,7 +63,7 @@ fn equations_for_lanes(rig: &Rig) -> (lagrange::Equations, lanes::Pairing) {
     let uniform_pairs = lanes::pair_equations(&uniform);
     let cost = |eq: &lagrange::Equations, pairing: &lanes::Pairing| {
         let lanes = report::LaneCounts::of(&eq.graph, pairing);
-        report::OpCounts::of(&eq.graph, &eq.results()).flops() - lanes.flops + lanes.operations
+        (report::OpCounts::of(&eq.graph, &eq.results()).flops() + lanes.operations).saturating_sub(lanes.flops)
     };
     if cost(&uniform, &uniform_pairs) < cost(&folded, &folded_pairs) {
         (uniform, uniform_pairs)
