@@ -13,7 +13,7 @@
 //! `d/dt ∂L/∂q̇ − ∂L/∂q = E_q[L_rotation] + Σ_points (∂p/∂q)ᵀ·E_p[L_p] = Q_load + Jᵀ·F`.
 //!
 //! Within a chain, L depends on U also through the slider position s(U), the same kind of
-//! transformation again: E_U[L_i] = E_U[L̃_i] + E_s[L̃_i]·∂s/∂U with s and ṡ as symbols of L̃_i.
+//! transformation again: `E_U[L_i] = E_U[L̃_i] + E_s[L̃_i]·∂s/∂U` with s and ṡ as symbols of L̃_i.
 //! Both gradients of each Lagrangian come from one reverse sweep, d/dt from one forward pass.
 //!
 //! The rig's numbers are folded in as constants; the platform's inertial values stay symbols.
