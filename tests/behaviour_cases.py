@@ -322,14 +322,13 @@ def model_exchange_has_no_states_and_no_events():
 
 # ---- many instances ----
 
-def pitch_forces(fmu, steps=200):
+def ramp_forces(fmu, steps=200):
+    """Forces along a uniformly accelerated pitch and heave, from rest."""
     c = fmu.initialized()
     rows = []
     for k in range(steps):
         t = k * 1e-3
-        w = 2 * math.pi
-        a = math.radians(10)
-        fmu.set(c, pitch=a * math.sin(w * t), pitch_dot=a * w * math.cos(w * t), pitch_ddot=-a * w * w * math.sin(w * t))
+        fmu.set(c, pitch=t * t, pitch_dot=2 * t, pitch_ddot=2.0, z=0.01 * t, z_dot=0.01)
         if isinstance(fmu, Fmi2):
             assert fmu.library.fmi2DoStep(c, t, 1e-3, 1) == OK
         else:
@@ -342,11 +341,11 @@ def pitch_forces(fmu, steps=200):
 def eight_threads_with_their_own_instances_match_a_single_instance():
     for cls, path in ((Fmi2, FMI2), (Fmi3, FMI3)):
         fmu = cls(path)
-        single = pitch_forces(fmu)
+        single = ramp_forces(fmu)
         results = [None] * 8
 
         def worker(k):
-            results[k] = pitch_forces(fmu)
+            results[k] = ramp_forces(fmu)
 
         threads = [threading.Thread(target=worker, args=(k,)) for k in range(8)]
         for thread in threads:

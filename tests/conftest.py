@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parent.parent
 FMU_DIR = ROOT / "target" / "fmu"
 FMI2 = FMU_DIR / "wind_tunnel.fmu"
 FMI3 = FMU_DIR / "wind_tunnel_fmi3.fmu"
-SKEW_GEOMETRY = ROOT / "codegen" / "rig" / "tests" / "skew_rig.toml"
+SKEW_GEOMETRY = ROOT / "codegen" / "equations" / "tests" / "skew_rig.toml"
 SKEW_FMI2 = ROOT / "target" / "fmu-skew" / "skew_rig.fmu"
 SKEW_FMI3 = ROOT / "target" / "fmu-skew" / "skew_rig_fmi3.fmu"
 

@@ -4,7 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# libclang: the `fmi` importer crate (a dev-dependency) generates its bindings with bindgen.
+# libclang: the `fmi` importer crate (the FMU's importer tests and the CLI's `importer` feature)
+# generates its bindings with bindgen.
 if ! ldconfig -p | grep -q 'libclang[-.0-9]*\.so'; then
     apt-get update -qq
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libclang-dev
@@ -20,13 +21,13 @@ fi
 cargo run --release --locked --bin psu6 -- fmu --geometry model/geometry/wind_tunnel.toml --out target/fmu
 
 # Rust: model, generator, generated code against the numeric reference, FMU core, importer, CLI.
-cargo test --workspace --release --locked
+cargo test --workspace --release --locked --all-features
 
 # Regeneration for another geometry, end to end: its FMUs (checked by the fmpy tests below), and
 # the generated crate rebuilt through PSU6_GEOMETRY and checked against that rig's numeric model.
-SKEW="$PWD/codegen/rig/tests/skew_rig.toml"
+SKEW="$PWD/codegen/equations/tests/skew_rig.toml"
 cargo run --release --locked --bin psu6 -- fmu --geometry "$SKEW" --out target/fmu-skew
-PSU6_GEOMETRY="$SKEW" cargo test --release --locked --workspace --test against_model
+PSU6_GEOMETRY="$SKEW" cargo test --release --locked --workspace --all-features --test against_model
 
 # The FMUs through fmpy, fmutool and ctypes.
 .venv/bin/python -m pytest -q tests

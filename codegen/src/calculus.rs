@@ -9,6 +9,11 @@ use std::collections::HashMap;
 
 use crate::expr::{Expr, Graph, Node, Symbol};
 
+/// `(symbol, expression)` pairs keyed by symbol; panics on a pair whose first is not a symbol.
+fn by_symbol(graph: &Graph, pairs: impl IntoIterator<Item = (Expr, Expr)>) -> HashMap<Symbol, Expr> {
+    pairs.into_iter().map(|(symbol, e)| (graph.as_symbol(symbol).expect("keyed by a symbol"), e)).collect()
+}
+
 /// A directional-derivative operator: `seeds[s]` is the derivative of symbol `s`; a symbol
 /// without a seed is constant.
 pub struct Derivative {
@@ -25,11 +30,7 @@ impl Derivative {
 
     /// The total derivative with `(symbol, its derivative)` pairs, e.g. (q, q̇) and (q̇, q̈) for d/dt.
     pub fn with_seeds(graph: &Graph, seeds: impl IntoIterator<Item = (Expr, Expr)>) -> Derivative {
-        let seeds = seeds
-            .into_iter()
-            .map(|(symbol, tangent)| (graph.as_symbol(symbol).expect("seeds are given for symbols"), tangent))
-            .collect();
-        Derivative { seeds, memo: HashMap::new() }
+        Derivative { seeds: by_symbol(graph, seeds), memo: HashMap::new() }
     }
 
     pub fn apply(&mut self, graph: &mut Graph, e: Expr) -> Expr {
@@ -105,11 +106,7 @@ pub struct Substitution {
 
 impl Substitution {
     pub fn new(graph: &Graph, pairs: impl IntoIterator<Item = (Expr, Expr)>) -> Substitution {
-        let map = pairs
-            .into_iter()
-            .map(|(symbol, value)| (graph.as_symbol(symbol).expect("only symbols are substituted"), value))
-            .collect();
-        Substitution { map, memo: HashMap::new() }
+        Substitution { map: by_symbol(graph, pairs), memo: HashMap::new() }
     }
 
     pub fn apply(&mut self, graph: &mut Graph, e: Expr) -> Expr {
@@ -119,41 +116,9 @@ impl Substitution {
         let r = match graph.node(e) {
             Node::Const(_) => e,
             Node::Symbol(s) => self.map.get(&s).copied().unwrap_or(e),
-            Node::Add(a, b) => {
-                let (a, b) = (self.apply(graph, a), self.apply(graph, b));
-                graph.add(a, b)
-            }
-            Node::Sub(a, b) => {
-                let (a, b) = (self.apply(graph, a), self.apply(graph, b));
-                graph.sub(a, b)
-            }
-            Node::Mul(a, b) => {
-                let (a, b) = (self.apply(graph, a), self.apply(graph, b));
-                graph.mul(a, b)
-            }
-            Node::Div(a, b) => {
-                let (a, b) = (self.apply(graph, a), self.apply(graph, b));
-                graph.div(a, b)
-            }
-            Node::Neg(a) => {
-                let a = self.apply(graph, a);
-                graph.neg(a)
-            }
-            Node::Powi(a, n) => {
-                let a = self.apply(graph, a);
-                graph.powi(a, n)
-            }
-            Node::Sqrt(a) => {
-                let a = self.apply(graph, a);
-                graph.sqrt(a)
-            }
-            Node::Sin(a) => {
-                let a = self.apply(graph, a);
-                graph.sin(a)
-            }
-            Node::Cos(a) => {
-                let a = self.apply(graph, a);
-                graph.cos(a)
+            node => {
+                let substituted = node.map_children(|child| self.apply(graph, child));
+                graph.make(substituted)
             }
         };
         self.memo.insert(e, r);
@@ -161,25 +126,16 @@ impl Substitution {
     }
 }
 
-/// Evaluates `roots` with `value(symbol)` for every input symbol (for tests and checks, not
-/// speed); lane constants have their own values.
+/// Evaluates `roots` as the emitted code would, with `value(symbol)` for every input symbol
+/// (for tests and checks, not speed); lane constants have their own values.
 pub fn evaluate(graph: &Graph, roots: &[Expr], value: impl Fn(Symbol) -> f64) -> Vec<f64> {
     let mut values: HashMap<Expr, f64> = HashMap::new();
     for e in graph.reachable(roots) {
-        let get = |x: Expr| values[&x];
-        let v = match graph.node(e) {
-            Node::Const(bits) => f64::from_bits(bits),
-            Node::Symbol(s) => graph.symbol_value(s).unwrap_or_else(|| value(s)),
-            Node::Add(a, b) => get(a) + get(b),
-            Node::Sub(a, b) => get(a) - get(b),
-            Node::Mul(a, b) => get(a) * get(b),
-            Node::Div(a, b) => get(a) / get(b),
-            Node::Neg(a) => -get(a),
-            Node::Powi(a, n) => get(a).powi(n),
-            Node::Sqrt(a) => get(a).sqrt(),
-            Node::Sin(a) => get(a).sin(),
-            Node::Cos(a) => get(a).cos(),
+        let leaf = |node: Node| match node {
+            Node::Symbol(s) => Some(graph.symbol_value(s).unwrap_or_else(|| value(s))),
+            _ => None,
         };
+        let v = graph.node(e).compute(|x| values.get(&x).copied(), leaf, true).expect("every operand is evaluated");
         values.insert(e, v);
     }
     roots.iter().map(|r| values[r]).collect()

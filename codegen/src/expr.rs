@@ -45,6 +45,56 @@ pub enum Node {
 }
 
 impl Node {
+    /// The same operation on the operands `f` maps each one to.
+    pub fn map_children(self, mut f: impl FnMut(Expr) -> Expr) -> Node {
+        match self {
+            Node::Const(_) | Node::Symbol(_) => self,
+            Node::Add(a, b) => Node::Add(f(a), f(b)),
+            Node::Sub(a, b) => Node::Sub(f(a), f(b)),
+            Node::Mul(a, b) => Node::Mul(f(a), f(b)),
+            Node::Div(a, b) => Node::Div(f(a), f(b)),
+            Node::Neg(a) => Node::Neg(f(a)),
+            Node::Powi(a, n) => Node::Powi(f(a), n),
+            Node::Sqrt(a) => Node::Sqrt(f(a)),
+            Node::Sin(a) => Node::Sin(f(a)),
+            Node::Cos(a) => Node::Cos(f(a)),
+        }
+    }
+
+    /// The operation's value from its operands' values, as the emitted code computes it (a
+    /// power as repeated products); a leaf's value comes from `leaf`. None where an operand or
+    /// leaf has none, and for sin and cos unless `transcendental` (their library results may
+    /// differ between the build machine and the target).
+    pub fn compute(
+        self,
+        operand: impl Fn(Expr) -> Option<f64>,
+        leaf: impl Fn(Node) -> Option<f64>,
+        transcendental: bool,
+    ) -> Option<f64> {
+        Some(match self {
+            Node::Const(bits) => f64::from_bits(bits),
+            Node::Symbol(_) => leaf(self)?,
+            Node::Add(a, b) => operand(a)? + operand(b)?,
+            Node::Sub(a, b) => operand(a)? - operand(b)?,
+            Node::Mul(a, b) => operand(a)? * operand(b)?,
+            Node::Div(a, b) => operand(a)? / operand(b)?,
+            Node::Neg(a) => -operand(a)?,
+            Node::Powi(a, n) => {
+                let a = operand(a)?;
+                let product = (1..n.unsigned_abs()).fold(a, |p, _| p * a);
+                if n < 0 {
+                    1.0 / product
+                } else {
+                    product
+                }
+            }
+            Node::Sqrt(a) => operand(a)?.sqrt(),
+            Node::Sin(a) if transcendental => operand(a)?.sin(),
+            Node::Cos(a) if transcendental => operand(a)?.cos(),
+            Node::Sin(_) | Node::Cos(_) => return None,
+        })
+    }
+
     /// The operands, in order.
     pub fn children(&self) -> impl Iterator<Item = Expr> {
         let (a, b) = match *self {
@@ -64,6 +114,8 @@ pub struct Graph {
     symbol_names: Vec<String>,
     /// Values of the symbols that stand for a known number (see [`Graph::lane_constant`]).
     symbol_values: HashMap<Symbol, f64>,
+    /// Per node, its [`Graph::known_value`], found when it is interned.
+    known: Vec<Option<f64>>,
 }
 
 impl Graph {
@@ -96,9 +148,30 @@ impl Graph {
             return e;
         }
         let e = Expr(u32::try_from(self.nodes.len()).expect("fewer than 2³² nodes"));
+        // Children are interned first, so their facts are known; a new symbol is not known
+        // (a lane constant's value is set right after).
+        let known = node.compute(|c| self.known[c.index()], |_| None, false);
         self.nodes.push(node);
+        self.known.push(known);
         self.index.insert(node, e);
         e
+    }
+
+    /// `node` built through the folding constructors (what [`Node::map_children`] gives back).
+    pub fn make(&mut self, node: Node) -> Expr {
+        match node {
+            Node::Const(bits) => self.constant(f64::from_bits(bits)),
+            Node::Symbol(_) => self.intern(node),
+            Node::Add(a, b) => self.add(a, b),
+            Node::Sub(a, b) => self.sub(a, b),
+            Node::Mul(a, b) => self.mul(a, b),
+            Node::Div(a, b) => self.div(a, b),
+            Node::Neg(a) => self.neg(a),
+            Node::Powi(a, n) => self.powi(a, n),
+            Node::Sqrt(a) => self.sqrt(a),
+            Node::Sin(a) => self.sin(a),
+            Node::Cos(a) => self.cos(a),
+        }
     }
 
     /// A new symbol named `name` (the name is used in emitted code and must be an identifier).
@@ -120,6 +193,7 @@ impl Graph {
         let e = self.symbol(name);
         let s = self.as_symbol(e).expect("a symbol");
         self.symbol_values.insert(s, value);
+        self.known[e.index()] = Some(value);
         e
     }
 
@@ -132,24 +206,7 @@ impl Graph {
     /// same correctly rounded operations the emitted code would do (no sin or cos, whose
     /// library results may differ between build and target).
     pub fn known_value(&self, e: Expr) -> Option<f64> {
-        let known = |x: Expr| self.known_value(x);
-        match self.node(e) {
-            Node::Const(bits) => Some(f64::from_bits(bits)),
-            Node::Symbol(s) => self.symbol_value(s),
-            Node::Add(a, b) => Some(known(a)? + known(b)?),
-            Node::Sub(a, b) => Some(known(a)? - known(b)?),
-            Node::Mul(a, b) => Some(known(a)? * known(b)?),
-            Node::Div(a, b) => Some(known(a)? / known(b)?),
-            Node::Neg(a) => Some(-known(a)?),
-            Node::Powi(a, n) => {
-                // As emitted: repeated products, then one division for a negative power.
-                let a = known(a)?;
-                let product = (1..n.unsigned_abs()).fold(a, |p, _| p * a);
-                Some(if n < 0 { 1.0 / product } else { product })
-            }
-            Node::Sqrt(a) => Some(known(a)?.sqrt()),
-            Node::Sin(_) | Node::Cos(_) => None,
-        }
+        self.known[e.index()]
     }
 
     /// Whether `e` is an input: a symbol that is not a lane constant.

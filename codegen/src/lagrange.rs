@@ -18,26 +18,47 @@
 //!
 //! The rig's numbers are folded in as constants; the platform's inertial values stay symbols.
 
+use psu6_model::signals::{rigid::TABLE, Key};
 use psu6_model::Rig;
 
 use crate::calculus::{self, Derivative, Substitution};
 use crate::expr::{Expr, Graph};
 use crate::vector::{self, Mat3, Vec3};
 
-/// Names of the pose coordinates, as used for generated identifiers.
-pub const POSE: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
-/// Names of the load components (force and moment at O0, platform axes).
-pub const LOAD: [&str; 6] = ["load_fx", "load_fy", "load_fz", "load_mx", "load_my", "load_mz"];
-/// Names of the platform's inertial parameters, in `PlatformParams` field order.
-pub const PLATFORM_PARAMS: [&str; 10] = ["mass", "com_x", "com_y", "com_z", "ixx", "iyy", "izz", "ixy", "ixz", "iyz"];
-
-/// The symbols the generated code reads.
+/// The symbols the generated code reads: the rigid model's input and parameter groups.
 pub struct Inputs {
     pub q: [Expr; 6],
     pub q_dot: [Expr; 6],
     pub q_ddot: [Expr; 6],
     pub load: [Expr; 6],
+    /// In `PlatformInertia::values` order.
     pub platform: [Expr; 10],
+}
+
+impl Inputs {
+    /// One symbol per signal, named as the signal.
+    fn new(g: &mut Graph) -> Inputs {
+        let mut group = |key| -> Vec<Expr> { TABLE.names(key).iter().map(|name| g.symbol(name)).collect() };
+        let six = |v: Vec<Expr>| -> [Expr; 6] { v.try_into().expect("six members") };
+        Inputs {
+            q: six(group(Key::Pose)),
+            q_dot: six(group(Key::PoseRate)),
+            q_ddot: six(group(Key::PoseAcceleration)),
+            load: six(group(Key::Load)),
+            platform: group(Key::Platform).try_into().expect("ten platform values"),
+        }
+    }
+
+    /// Each group's key and symbols, in member order.
+    pub fn groups(&self) -> [(Key, &[Expr]); 5] {
+        [
+            (Key::Pose, &self.q),
+            (Key::PoseRate, &self.q_dot),
+            (Key::PoseAcceleration, &self.q_ddot),
+            (Key::Load, &self.load),
+            (Key::Platform, &self.platform),
+        ]
+    }
 }
 
 /// One chain's closed-form results, in terms of the inputs.
@@ -105,13 +126,7 @@ pub fn derive(rig: &Rig) -> Equations {
 /// instead of being folded in. Numbers equal in both, zeros and ones among them, still fold.
 pub fn derive_for_lanes(rig: &Rig, matching: &[(usize, usize)]) -> Equations {
     let mut g = Graph::new();
-    let inputs = Inputs {
-        q: symbols(&mut g, POSE, ""),
-        q_dot: symbols(&mut g, POSE, "_dot"),
-        q_ddot: symbols(&mut g, POSE, "_ddot"),
-        load: symbols(&mut g, LOAD, ""),
-        platform: symbols(&mut g, PLATFORM_PARAMS, ""),
-    };
+    let inputs = Inputs::new(&mut g);
     let q = inputs.q;
     let mut d_dt_q =
         Derivative::with_seeds(&g, q.into_iter().zip(inputs.q_dot).chain(inputs.q_dot.into_iter().zip(inputs.q_ddot)));

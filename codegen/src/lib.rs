@@ -5,7 +5,7 @@
 //! - [`calculus`]: partial and total time derivatives, substitution, evaluation;
 //! - [`lagrange`]: the rig's equations;
 //! - [`lanes`]: chains matched in pairs, computed two at a time;
-//! - [`emit`]: `quote!` tokens printed by prettyplease;
+//! - [`emit`]: the straight-line Rust over psu6-kernel, `quote!` tokens printed by prettyplease;
 //! - [`report`]: operation counts.
 
 pub mod calculus;
@@ -19,15 +19,6 @@ pub mod vector;
 use std::time::Instant;
 
 use psu6_model::Rig;
-
-/// A 128-bit fingerprint of the rig's numbers and the generator's version: equal fingerprints,
-/// equal generated code. (FNV-1a over the rig's exact `Debug` text: no dependency for a few lines.)
-pub fn fingerprint(rig: &Rig) -> u128 {
-    const PRIME: u128 = 0x0000_0000_0100_0000_0000_0000_0000_013B;
-    let text = format!("psu6-codegen {} {:?}", env!("CARGO_PKG_VERSION"), rig);
-    text.bytes()
-        .fold(0x6C62_272E_07BB_0142_62B8_2175_6295_C58D, |hash, byte| (hash ^ u128::from(byte)).wrapping_mul(PRIME))
-}
 
 /// Generated source and its report.
 pub struct Generated {

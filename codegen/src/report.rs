@@ -5,9 +5,61 @@ use std::fmt;
 use crate::expr::{Expr, Graph, Node};
 use crate::lanes::Pairing;
 
-/// Flops of the emitted `solve_transposed`: 6 divisions, 155 in the elimination, 36 in the back substitution
-/// (the singularity test on the six pivots' magnitudes is comparisons, not counted).
-pub const SOLVE_FLOPS: usize = 6 + 155 + 36;
+/// Flops of the kernel's `solve_transposed`, counted by running it on numbers that count
+/// (comparisons, `abs` and `max` are not flops; the tolerance's one product is).
+pub fn solve_flops() -> usize {
+    use std::cell::Cell;
+    use std::ops::{Add, Div, Mul, Sub};
+
+    thread_local!(static FLOPS: Cell<usize> = const { Cell::new(0) });
+    #[derive(Clone, Copy, PartialEq, PartialOrd)]
+    struct Counted(f64);
+    fn counted(value: f64) -> Counted {
+        FLOPS.with(|f| f.set(f.get() + 1));
+        Counted(value)
+    }
+    impl Add for Counted {
+        type Output = Counted;
+        fn add(self, other: Counted) -> Counted {
+            counted(self.0 + other.0)
+        }
+    }
+    impl Sub for Counted {
+        type Output = Counted;
+        fn sub(self, other: Counted) -> Counted {
+            counted(self.0 - other.0)
+        }
+    }
+    impl Mul for Counted {
+        type Output = Counted;
+        fn mul(self, other: Counted) -> Counted {
+            counted(self.0 * other.0)
+        }
+    }
+    impl Div for Counted {
+        type Output = Counted;
+        fn div(self, other: Counted) -> Counted {
+            counted(self.0 / other.0)
+        }
+    }
+    impl psu6_kernel::Real for Counted {
+        fn from_f64(value: f64) -> Counted {
+            Counted(value)
+        }
+        fn abs(self) -> Counted {
+            Counted(self.0.abs())
+        }
+        fn max(self, other: Counted) -> Counted {
+            Counted(self.0.max(other.0))
+        }
+    }
+    // A regular matrix: every operation runs whatever the values (no data-dependent exits).
+    let jacobian = std::array::from_fn(|i| std::array::from_fn(|j| Counted(if i == j { 2.0 } else { 0.1 })));
+    FLOPS.with(|f| f.set(0));
+    let solved = psu6_kernel::solve_transposed(&jacobian, &[Counted(1.0); 6]);
+    assert!(solved.is_some(), "the counting matrix is regular");
+    FLOPS.with(Cell::get)
+}
 
 /// Counts of the operations that `roots` need, each shared node once.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -106,7 +158,8 @@ impl fmt::Display for Report {
             "evaluate (s, ṡ, s̈, J, F): {} adds, {} muls, {} divs, {} sqrt, {} sin_cos, {} negations",
             e.adds, e.muls, e.divs, e.sqrts, e.sin_cos, e.negs
         )?;
-        writeln!(f, "  flops: {} + {} in the 6×6 solve = {}", e.flops(), SOLVE_FLOPS, e.flops() + SOLVE_FLOPS)?;
+        let solve = solve_flops();
+        writeln!(f, "  flops: {} + {} in the 6×6 solve = {}", e.flops(), solve, e.flops() + solve)?;
         let lanes = &self.lanes;
         if lanes.operations > 0 {
             let chains: Vec<String> = lanes.matching.iter().map(|(a, b)| format!("{a}+{b}")).collect();

@@ -8,7 +8,7 @@ use std::ptr::null_mut;
 
 use crate::instance::{
     c_string, call, do_step, free_instance, guard, instantiation_name, slice_argument, slice_argument_mut, state::*,
-    string_argument, Instance, Interface, Logger, Status,
+    Instance, Interface, Logger, Status,
 };
 
 type Component = *mut c_void;
@@ -44,12 +44,12 @@ pub struct EventInfo {
     next_event_time: f64,
 }
 
+/// The importer's logger callback and its environment pointer.
 pub struct Logger2 {
     callback: LoggerCallback,
     environment: *mut c_void,
 }
 
-/// A C string without interior NULs.
 impl Logger for Logger2 {
     fn log(&self, instance_name: &str, status: Status, category: &str, message: &str) {
         let (name, category) = (c_string(instance_name), c_string(category));
@@ -81,15 +81,16 @@ const MASK_ENTER_CONTINUOUS_TIME_MODE: u32 = EVENT_MODE;
 const MASK_COMPLETED_INTEGRATOR_STEP: u32 = CONTINUOUS_TIME_MODE;
 const MASK_SET_TIME: u32 = EVENT_MODE | CONTINUOUS_TIME_MODE;
 const MASK_SET_CONTINUOUS_STATES: u32 = CONTINUOUS_TIME_MODE;
-const MASK_GET_EVENT_INDICATORS: u32 = INITIALIZATION_MODE | EVENT_MODE | CONTINUOUS_TIME_MODE | TERMINATED | ERROR;
-const MASK_GET_DERIVATIVES: u32 = EVENT_MODE | CONTINUOUS_TIME_MODE | TERMINATED | ERROR;
-const MASK_GET_NOMINALS: u32 = INSTANTIATED | EVENT_MODE | CONTINUOUS_TIME_MODE | TERMINATED | ERROR;
+const MASK_GET_EVENT_INDICATORS: u32 = INITIALIZATION_MODE | EVENT_MODE | CONTINUOUS_TIME_MODE | TERMINATED;
+const MASK_GET_DERIVATIVES: u32 = EVENT_MODE | CONTINUOUS_TIME_MODE | TERMINATED;
+const MASK_GET_NOMINALS: u32 = INSTANTIATED | EVENT_MODE | CONTINUOUS_TIME_MODE | TERMINATED;
 const MASK_SET_REAL_INPUT_DERIVATIVES: u32 = INSTANTIATED | INITIALIZATION_MODE | STEP_MODE;
-const MASK_GET_REAL_OUTPUT_DERIVATIVES: u32 = STEP_MODE | TERMINATED | ERROR;
+const MASK_GET_REAL_OUTPUT_DERIVATIVES: u32 = STEP_MODE | TERMINATED;
 const MASK_DO_STEP: u32 = STEP_MODE;
 const MASK_CANCEL_STEP: u32 = 0;
 const MASK_GET_STATUS: u32 = STEP_MODE | TERMINATED;
 
+/// Runs `body` on the instance behind `c` if its state is in `mask`, guarding against panics.
 fn with(c: Component, function: &str, mask: u32, body: impl FnOnce(&mut Instance2) -> Status) -> Fmi2Status {
     unsafe { call(c, function, mask, body) }
 }
@@ -129,7 +130,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     instance_name: *const c_char,
     fmu_type: c_int,
     guid: *const c_char,
-    resource_location: *const c_char,
+    _resource_location: *const c_char,
     functions: *const CallbackFunctions,
     _visible: Fmi2Boolean,
     logging_on: Fmi2Boolean,
@@ -155,8 +156,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 return null_mut();
             }
         };
-        let resources = unsafe { string_argument(resource_location) };
-        let instance = Instance::new(name, interface, logger, logging_on != 0, resources);
+        let instance = Instance::new(name, interface, logger, logging_on != 0);
         instance.log(Status::Ok, "fmi2Instantiate: instantiated");
         Box::into_raw(Box::new(instance)) as Component
     })
@@ -196,7 +196,7 @@ pub extern "C" fn fmi2SetupExperiment(
         if !start_time.is_finite() {
             return instance.error(&format!("fmi2SetupExperiment: start time {start_time} is not finite"));
         }
-        instance.model.time = start_time;
+        instance.model.set_time(start_time);
         Status::Ok
     })
 }
@@ -454,7 +454,7 @@ pub extern "C" fn fmi2SetTime(c: Component, time: f64) -> Fmi2Status {
         if !time.is_finite() {
             return instance.error(&format!("fmi2SetTime: time {time} is not finite"));
         }
-        instance.model.time = time;
+        instance.model.set_time(time);
         Status::Ok
     })
 }
@@ -578,7 +578,7 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: Component, kind: c_int, value: *mu
             (_, None) => instance.error("fmi2GetRealStatus: value is NULL"),
             // fmi2LastSuccessfulTime
             (2, Some(v)) => {
-                *v = instance.model.time;
+                *v = instance.model.time();
                 Status::Ok
             }
             _ => Status::Discard,

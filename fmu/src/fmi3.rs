@@ -9,7 +9,7 @@ use std::ptr::null_mut;
 
 use crate::instance::{
     c_string, call, do_step, free_instance, guard, instantiation_name, slice_argument, slice_argument_mut, state::*,
-    string_argument, Instance, Interface, Logger, Status,
+    Instance, Interface, Logger, Status,
 };
 
 type Fmi3Instance = *mut c_void;
@@ -39,7 +39,7 @@ type Instance3 = Instance<Logger3>;
 const MASK_SET_DEBUG_LOGGING: u32 = ANY;
 const MASK_ENTER_INITIALIZATION_MODE: u32 = INSTANTIATED;
 const MASK_EXIT_INITIALIZATION_MODE: u32 = INITIALIZATION_MODE;
-const MASK_TERMINATE: u32 = STEP_MODE | ERROR;
+const MASK_TERMINATE: u32 = STEP_MODE;
 const MASK_RESET: u32 = ANY;
 const MASK_GET: u32 = INSTANTIATED | READABLE;
 const MASK_SET: u32 = INSTANTIATED | INITIALIZATION_MODE | STEP_MODE;
@@ -113,7 +113,7 @@ fn not_provided(log_message: Option<LogMessage>, environment: *mut c_void, messa
 pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     instance_name: *const c_char,
     instantiation_token: *const c_char,
-    resource_path: *const c_char,
+    _resource_path: *const c_char,
     _visible: bool,
     logging_on: bool,
     event_mode_used: bool,
@@ -141,8 +141,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
             );
             return null_mut();
         }
-        let resources = unsafe { string_argument(resource_path) };
-        let instance = Instance::new(name, Interface::CoSimulation, logger, logging_on, resources);
+        let instance = Instance::new(name, Interface::CoSimulation, logger, logging_on);
         instance.log(Status::Ok, "fmi3InstantiateCoSimulation: instantiated");
         Box::into_raw(Box::new(instance)) as Fmi3Instance
     })
@@ -166,7 +165,7 @@ pub extern "C" fn fmi3EnterInitializationMode(
         if !start_time.is_finite() {
             return instance.error(&format!("fmi3EnterInitializationMode: start time {start_time} is not finite"));
         }
-        instance.model.time = start_time;
+        instance.model.set_time(start_time);
         instance.state = INITIALIZATION_MODE;
         Status::Ok
     })
@@ -461,7 +460,7 @@ pub unsafe extern "C" fn fmi3DoStep(
         *event = false;
         *terminate = false;
         *early = false;
-        *last = instance.model.time;
+        *last = instance.model.time();
         status
     })
 }

@@ -15,12 +15,11 @@ pub mod state {
     /// FMI 2 stepComplete, FMI 3 Step Mode.
     pub const STEP_MODE: u32 = 1 << 4;
     pub const TERMINATED: u32 = 1 << 5;
-    pub const ERROR: u32 = 1 << 6;
 
     pub const ANY: u32 =
-        INSTANTIATED | INITIALIZATION_MODE | EVENT_MODE | CONTINUOUS_TIME_MODE | STEP_MODE | TERMINATED | ERROR;
+        INSTANTIATED | INITIALIZATION_MODE | EVENT_MODE | CONTINUOUS_TIME_MODE | STEP_MODE | TERMINATED;
     /// Where values can be read.
-    pub const READABLE: u32 = INITIALIZATION_MODE | EVENT_MODE | CONTINUOUS_TIME_MODE | STEP_MODE | TERMINATED | ERROR;
+    pub const READABLE: u32 = INITIALIZATION_MODE | EVENT_MODE | CONTINUOUS_TIME_MODE | STEP_MODE | TERMINATED;
     /// Where inputs can be set.
     pub const WRITABLE: u32 = INSTANTIATED | INITIALIZATION_MODE | EVENT_MODE | CONTINUOUS_TIME_MODE | STEP_MODE;
 
@@ -32,7 +31,6 @@ pub mod state {
             CONTINUOUS_TIME_MODE => "Continuous-Time Mode",
             STEP_MODE => "Step Mode",
             TERMINATED => "Terminated",
-            ERROR => "Error",
             _ => "unknown",
         }
     }
@@ -79,27 +77,12 @@ pub struct Instance<L: Logger> {
     /// Debug (event) messages only when on; warnings and errors always.
     pub logging_on: bool,
     pub logger: L,
-    /// As given (may be absent): the FMU needs no resources.
-    pub resource_location: Option<String>,
 }
 
 impl<L: Logger> Instance<L> {
-    pub fn new(
-        name: String,
-        interface: Interface,
-        logger: L,
-        logging_on: bool,
-        resource_location: Option<String>,
-    ) -> Self {
-        Instance {
-            name,
-            interface,
-            state: state::INSTANTIATED,
-            model: Model::default(),
-            logging_on,
-            logger,
-            resource_location,
-        }
+    /// A new instance (the FMU reads no resources, so their location is not kept).
+    pub fn new(name: String, interface: Interface, logger: L, logging_on: bool) -> Self {
+        Instance { name, interface, state: state::INSTANTIATED, model: Model::default(), logging_on, logger }
     }
 
     pub fn log(&self, status: Status, message: &str) {
@@ -130,7 +113,7 @@ impl<L: Logger> Instance<L> {
         if let Err(message) = self.model.update() {
             self.log(Status::Warning, &format!("{function}: {message}; outputs keep their last valid values"));
         }
-        if self.model.reachable {
+        if self.model.reachable() {
             Status::Ok
         } else {
             Status::Warning
@@ -166,7 +149,7 @@ impl<L: Logger> Instance<L> {
             (Ok(refs), Ok(out)) => (refs, out),
             (Err(name), _) | (_, Err(name)) => return self.error(&format!("{function}: {name} is NULL")),
         };
-        let status = if refs.iter().any(|&r| is_output(r)) { self.evaluate(function) } else { Status::Ok };
+        let status = if refs.iter().any(|&r| Model::is_output(r)) { self.evaluate(function) } else { Status::Ok };
         for (&r, v) in refs.iter().zip(out.iter_mut()) {
             match self.model.get_real(r) {
                 Ok(x) => *v = x,
@@ -214,7 +197,7 @@ impl<L: Logger> Instance<L> {
             }
         }
         // Reading `reachable` is how an importer learns of an invalid state: no warning for it.
-        if refs.iter().all(|&r| r == psu6_fmu_interface::variables::REACHABLE) {
+        if refs.iter().all(|&r| r as usize == psu6_model::signals::rigid::REACHABLE) {
             Status::Ok
         } else {
             status
@@ -250,7 +233,7 @@ impl<L: Logger> Instance<L> {
         };
         for &category in categories {
             let category = unsafe { string_argument(category) }.unwrap_or_default();
-            if !psu6_fmu_interface::description::LOG_CATEGORIES.iter().any(|(known, _)| *known == category) {
+            if !crate::facts::LOG_CATEGORIES.iter().any(|(known, _)| *known == category) {
                 return self.error(&format!("{function}: unknown log category {category:?}"));
             }
         }
@@ -474,7 +457,7 @@ pub unsafe fn slice_argument_mut<'a, T>(
 
 /// The GUID / instantiation token this library was built for.
 pub fn token() -> String {
-    psu6_fmu_interface::guid(psu6_rig::FINGERPRINT)
+    crate::facts::guid(psu6_equations::FINGERPRINT)
 }
 
 /// Checks a step and advances time; the outputs are those of the inputs held over the step.
@@ -483,25 +466,20 @@ pub fn do_step<L: Logger>(instance: &mut Instance<L>, function: &str, current: f
         return instance
             .error(&format!("{function}: the communication step size must be positive and finite, got {step}"));
     }
-    let time = instance.model.time;
+    let time = instance.model.time();
     let in_sync = (current - time).abs() <= 1e-9 * time.abs().max(1.0);
     if !in_sync {
         return instance.error(&format!(
             "{function}: the communication point {current} is not the FMU's time {time} (steps out of sync)"
         ));
     }
-    instance.model.time = current + step;
+    instance.model.set_time(current + step);
     instance.evaluate(function)
-}
-
-/// Value references of outputs: reading them brings the outputs up to date.
-pub fn is_output(vr: u32) -> bool {
-    (psu6_fmu_interface::variables::FIRST_POSITION..=psu6_fmu_interface::variables::REACHABLE).contains(&vr)
 }
 
 /// A variable's name for messages.
 pub fn variable_name(vr: u32) -> String {
-    psu6_fmu_interface::variables::table().get(vr as usize).map_or_else(|| "?".into(), |v| v.name.clone())
+    psu6_model::signals::rigid::TABLE.name(vr as usize).unwrap_or_else(|| "?".into())
 }
 
 /// A saved FMU state: the instance state and the whole model.

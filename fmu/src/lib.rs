@@ -1,8 +1,9 @@
 //! psu6-fmu: the rig as an FMU. One model core ([`model`]) over the generated Lagrange code,
 //! shared by thin FMI 2.0 ([`fmi2`]: co-simulation and model exchange) and FMI 3.0 ([`fmi3`]:
-//! co-simulation) shims. The variable table and modelDescription come from
-//! `psu6-fmu-interface`; packaging is `psu6 fmu` (fmu/cli).
+//! co-simulation) shims. Values are addressed by the model's signal table
+//! (`psu6_model::signals`); the modelDescription is written by `psu6-fmu-package`.
 
+pub mod facts;
 pub mod fmi2;
 pub mod fmi3;
 pub mod instance;

@@ -10,7 +10,7 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation as _, Common as _};
 use fmi::fmi3::import::Fmi3Import;
 use fmi::fmi3::{CoSimulation as _, Common as _, Fmi3Model as _, GetSet as _};
-use psu6_fmu_interface::variables::{FIRST_FORCE, FIRST_INPUT, FIRST_POSITION};
+use psu6_model::signals::{rigid::TABLE, Key};
 use psu6_model::{motion, Rig, Wrench};
 
 const STEP: f64 = 1e-3;
@@ -22,15 +22,20 @@ fn fmu(name: &str) -> PathBuf {
     path
 }
 
-/// Pose, rates, accelerations (value references 1..18) at time t.
+/// Value references (signal indices) of groups.
+fn refs(keys: &[Key]) -> Vec<u32> {
+    keys.iter().flat_map(|&key| TABLE.range(key)).map(|i| i as u32).collect()
+}
+
+/// Pose, rates, accelerations at time t.
 fn pitch_inputs(t: f64) -> (Vec<u32>, Vec<f64>) {
     let m = motion::pure_pitch(10f64.to_radians(), 1.0, t);
     let values = m.q.iter().chain(m.qd.iter()).chain(m.qdd.iter()).copied().collect();
-    ((FIRST_INPUT..FIRST_INPUT + 18).collect(), values)
+    (refs(&[Key::Pose, Key::PoseRate, Key::PoseAcceleration]), values)
 }
 
 fn output_refs() -> Vec<u32> {
-    (FIRST_POSITION..FIRST_POSITION + 6).chain(FIRST_FORCE..FIRST_FORCE + 6).collect()
+    refs(&[Key::SliderPosition, Key::SliderForce])
 }
 
 /// Reference L1..L6 and F1..F6 for the inputs of time t.

@@ -16,6 +16,19 @@ pub struct Wrench {
     pub moment: Vector3<f64>,
 }
 
+impl Wrench {
+    /// (Fx, Fy, Fz, Mx, My, Mz): the order of the models' `Key::Load` signals.
+    pub fn values(&self) -> [f64; 6] {
+        let (f, m) = (&self.force, &self.moment);
+        [f.x, f.y, f.z, m.x, m.y, m.z]
+    }
+
+    pub fn from_values(values: &[f64; 6]) -> Wrench {
+        let [fx, fy, fz, mx, my, mz] = *values;
+        Wrench { force: Vector3::new(fx, fy, fz), moment: Vector3::new(mx, my, mz) }
+    }
+}
+
 /// Kinetic and potential energy of the whole rig, J.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Energies {

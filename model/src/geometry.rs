@@ -328,6 +328,23 @@ fn check_home_pose(chain: &Chain, home: Vector3<f64>, length: f64, check: &Check
 }
 
 impl PlatformInertia {
+    /// The ten values in the order of the models' `Key::Platform` signals: mass, CoM (x, y, z),
+    /// then Ixx, Iyy, Izz, Ixy, Ixz, Iyz.
+    pub fn values(&self) -> [f64; 10] {
+        let (c, i) = (&self.com, &self.inertia);
+        [self.mass, c.x, c.y, c.z, i[(0, 0)], i[(1, 1)], i[(2, 2)], i[(0, 1)], i[(0, 2)], i[(1, 2)]]
+    }
+
+    /// The inverse of [`PlatformInertia::values`] (the inertia symmetric by construction).
+    pub fn from_values(values: &[f64; 10]) -> PlatformInertia {
+        let [mass, cx, cy, cz, ixx, iyy, izz, ixy, ixz, iyz] = *values;
+        PlatformInertia {
+            mass,
+            com: Vector3::new(cx, cy, cz),
+            inertia: Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz),
+        }
+    }
+
     /// Physical plausibility; on failure the offending key (`mass`, `inertia`) and a message.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
         if !(self.mass.is_finite() && self.mass > 0.0) {

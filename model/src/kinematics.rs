@@ -6,7 +6,7 @@ use std::fmt;
 use nalgebra::{Matrix3, Matrix3x6, Matrix6, RowVector6, Vector3, Vector6};
 
 use crate::geometry::{Chain, Rig};
-use crate::POSE_NAMES;
+use crate::signals::{rigid, Key};
 
 /// Below this strut-to-rail angle (rad from perpendicular) J is treated as singular.
 const SINGULAR_ANGLE: f64 = 1e-9;
@@ -211,10 +211,11 @@ pub fn point_influence(euler_rates: &Matrix3<f64>, r: &Vector3<f64>) -> Matrix3x
 }
 
 fn check_finite(motion: &Motion) -> Result<(), KinematicsError> {
-    let groups = [(&motion.q, ""), (&motion.qd, "_dot"), (&motion.qdd, "_ddot")];
-    for (values, suffix) in groups {
+    let groups = [(&motion.q, Key::Pose), (&motion.qd, Key::PoseRate), (&motion.qdd, Key::PoseAcceleration)];
+    for (values, key) in groups {
         if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-            return Err(KinematicsError::NonFinite { variable: format!("{}{}", POSE_NAMES[i], suffix) });
+            let variable = rigid::TABLE.names(key).swap_remove(i);
+            return Err(KinematicsError::NonFinite { variable });
         }
     }
     Ok(())

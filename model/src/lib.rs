@@ -14,10 +14,18 @@ pub mod kinematics;
 pub mod mobility;
 pub mod motion;
 pub mod sample;
+pub mod signals;
 
 pub use dynamics::{Energies, Wrench};
 pub use geometry::{Chain, GeometryError, PlatformInertia, Rig, Strut};
 pub use kinematics::{KinematicsError, Motion, RigKinematics};
 
-/// Names of the six pose coordinates, in order; used in messages.
-pub const POSE_NAMES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+/// A 128-bit fingerprint of the rig's numbers and the generator's version: equal fingerprints,
+/// equal generated code (the FMUs' GUID and instantiation token). FNV-1a over the rig's exact
+/// `Debug` text: no dependency for a few lines.
+pub fn fingerprint(rig: &Rig) -> u128 {
+    const PRIME: u128 = 0x0000_0000_0100_0000_0000_0000_0000_013B;
+    let text = format!("psu6-codegen {} {:?}", env!("CARGO_PKG_VERSION"), rig);
+    text.bytes()
+        .fold(0x6C62_272E_07BB_0142_62B8_2175_6295_C58D, |hash, byte| (hash ^ u128::from(byte)).wrapping_mul(PRIME))
+}

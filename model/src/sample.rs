@@ -1,8 +1,9 @@
 //! Deterministic random motion states inside a rig's workspace, for tests and benchmarks.
 
-use nalgebra::Vector6;
+use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 
-use crate::geometry::{Rig, MIN_STRUT_RAIL_ANGLE_DEG};
+use crate::dynamics::Wrench;
+use crate::geometry::{PlatformInertia, Rig, MIN_STRUT_RAIL_ANGLE_DEG};
 use crate::kinematics::Motion;
 
 /// SplitMix64: a few lines, reproducible on every platform.
@@ -94,4 +95,66 @@ impl MultiSine {
         }
         motion
     }
+}
+
+/// A physical platform near `base`: mass ±50 %, CoM ±5 cm, inertia rotated and rescaled
+/// (the inertial values are run-time data, so tests vary them).
+pub fn random_platform(base: &PlatformInertia, rng: &mut SplitMix64) -> PlatformInertia {
+    loop {
+        let axis = Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric());
+        let rotation = Rotation3::new(axis).into_inner();
+        let principal = Matrix3::from_diagonal(&Vector3::new(
+            0.3 + 2.0 * (1.0 + rng.symmetric()),
+            0.3 + 2.0 * (1.0 + rng.symmetric()),
+            0.3 + 2.0 * (1.0 + rng.symmetric()),
+        ));
+        let candidate = PlatformInertia {
+            mass: base.mass * (1.0 + 0.5 * rng.symmetric()),
+            com: base.com + 0.05 * Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()),
+            inertia: rotation * principal * rotation.transpose(),
+        };
+        if candidate.validate().is_ok() {
+            return candidate;
+        }
+    }
+}
+
+/// A random aerodynamic load up to `force` N and `moment` N·m per component.
+pub fn random_load(rng: &mut SplitMix64, force: f64, moment: f64) -> Wrench {
+    Wrench {
+        force: force * Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()),
+        moment: moment * Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()),
+    }
+}
+
+/// The power balance ΣF·ṡ + P_load = d(K + P)/dt along `trajectory` at 40 times 0.05 s apart,
+/// with the rig's energies and dE/dt by a five-point stencil (truncation O(h⁴)); `forces_and_rates`
+/// gives F and ṡ of a motion from the method under test. Returns the worst relative mismatch
+/// |ΣF·ṡ + P_load − dE/dt| / (Σ|F·ṡ| + |P_load|) and its time.
+pub fn power_balance_error(
+    rig: &Rig,
+    platform: &PlatformInertia,
+    trajectory: &MultiSine,
+    load: &Wrench,
+    forces_and_rates: impl Fn(&Motion) -> ([f64; 6], [f64; 6]),
+) -> (f64, f64) {
+    let energy = |t: f64| rig.energies(platform, &trajectory.at(t)).expect("the trajectory is reachable").total();
+    // Truncation ~h⁴ (1e-5 of the powers at h = 1 ms where they nearly cancel), round-off ~ε·E/h.
+    let h = 5e-4;
+    let mut worst = (0.0, 0.0);
+    for k in 0..40 {
+        let t = 0.05 * k as f64;
+        let motion = trajectory.at(t);
+        let (forces, rates) = forces_and_rates(&motion);
+        let actuator_power: f64 = forces.iter().zip(&rates).map(|(f, v)| f * v).sum();
+        let load_power = rig.load_power(&motion, load).expect("the trajectory is reachable");
+        let energy_rate =
+            (energy(t - 2.0 * h) - 8.0 * energy(t - h) + 8.0 * energy(t + h) - energy(t + 2.0 * h)) / (12.0 * h);
+        let scale = forces.iter().zip(&rates).map(|(f, v)| (f * v).abs()).sum::<f64>() + load_power.abs();
+        let error = (actuator_power + load_power - energy_rate).abs() / scale;
+        if error > worst.0 {
+            worst = (error, t);
+        }
+    }
+    worst
 }

@@ -1,10 +1,9 @@
 //! The numeric model against statics, symmetry, finite differences and the power balance.
 
-use std::f64::consts::PI;
-
 use nalgebra::{Vector3, Vector6};
 use psu6_model::mobility::{gruebler_count, numeric_mobility};
-use psu6_model::sample::{random_motion, MultiSine, SplitMix64};
+use psu6_model::motion::pure_pitch;
+use psu6_model::sample::{power_balance_error, random_motion, random_platform, MultiSine, SplitMix64};
 use psu6_model::{Motion, Rig, Wrench};
 
 fn relative_error(a: f64, b: f64, scale: f64) -> f64 {
@@ -73,14 +72,9 @@ fn static_forces_are_the_potential_gradient_at_random_poses() {
 #[test]
 fn pure_pitch_is_symmetric_across_the_xz_plane() {
     let rig = Rig::wind_tunnel();
-    let amplitude = 10f64.to_radians();
-    let w = 2.0 * PI;
     for k in 0..=2000 {
         let t = k as f64 * 1e-3;
-        let mut motion = Motion::default();
-        motion.q[4] = amplitude * (w * t).sin();
-        motion.qd[4] = amplitude * w * (w * t).cos();
-        motion.qdd[4] = -amplitude * w * w * (w * t).sin();
+        let motion = pure_pitch(10f64.to_radians(), 1.0, t);
         let kin = rig.kinematics(&motion).unwrap();
         let s = kin.slider_positions();
         let forces = rig.inverse_dynamics(&rig.platform, &kin, &Wrench::default()).unwrap();
@@ -132,35 +126,17 @@ fn slider_rates_are_time_derivatives_of_the_positions() {
 }
 
 fn check_power_balance(load: &Wrench, seed: u64) {
-    let mut rig = Rig::wind_tunnel();
+    let rig = Rig::wind_tunnel();
     let mut rng = SplitMix64::new(seed);
-    // A different platform each run: the inertial values are run-time data.
-    rig.platform.mass *= 1.0 + 0.5 * rng.symmetric();
-    rig.platform.com += Vector3::new(0.05, 0.05, 0.05) * rng.symmetric();
-    let platform = rig.platform.clone();
     for _ in 0..5 {
+        let platform = random_platform(&rig.platform, &mut rng);
         let trajectory = MultiSine::random(&mut rng);
-        let energy = |t: f64| rig.energies(&platform, &trajectory.at(t)).unwrap().total();
-        let h = 1e-3;
-        for k in 0..40 {
-            let t = 0.05 * k as f64;
-            let motion = trajectory.at(t);
-            let kin = rig.kinematics(&motion).unwrap();
+        let (error, t) = power_balance_error(&rig, &platform, &trajectory, load, |motion| {
+            let kin = rig.kinematics(motion).unwrap();
             let forces = rig.inverse_dynamics(&platform, &kin, load).unwrap();
-            let rates = kin.slider_velocities();
-            let actuator_power = forces.dot(&rates);
-            let load_power = rig.load_power(&motion, load).unwrap();
-            // Five-point stencil: truncation O(h⁴).
-            let energy_rate =
-                (energy(t - 2.0 * h) - 8.0 * energy(t - h) + 8.0 * energy(t + h) - energy(t + 2.0 * h)) / (12.0 * h);
-            let scale = forces.component_mul(&rates).abs().sum() + load_power.abs();
-            let error = relative_error(actuator_power + load_power, energy_rate, scale);
-            assert!(
-                error < 1e-6,
-                "t = {t}: ΣF·ṡ + P_load = {} but dE/dt = {energy_rate} ({error:e})",
-                actuator_power + load_power
-            );
-        }
+            (forces.into(), kin.slider_velocities().into())
+        });
+        assert!(error < 1e-6, "t = {t}: ΣF·ṡ + P_load − dE/dt is {error:e} of the powers");
     }
 }
 

@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use nalgebra::{Vector3, Vector6};
+use nalgebra::Vector6;
 use psu6_model::mobility::{gruebler_count, numeric_mobility};
 use psu6_model::{Motion, Rig, Wrench};
 
@@ -43,9 +43,7 @@ pub fn report(rig: &Rig, samples: &Samples, motion_name: &str) -> Result<String,
     let mut s_range = [(f64::INFINITY, f64::NEG_INFINITY); 6];
     let (mut peak_force, mut peak_speed, mut peak_power) = ([0.0f64; 6], [0.0f64; 6], [0.0f64; 6]);
     for (t, u) in samples.time.iter().zip(&samples.inputs) {
-        let vector = |k: usize| Vector6::from_column_slice(&u[6 * k..6 * k + 6]);
-        let motion = Motion { q: vector(0), qd: vector(1), qdd: vector(2) };
-        let load = Wrench { force: Vector3::new(u[18], u[19], u[20]), moment: Vector3::new(u[21], u[22], u[23]) };
+        let (motion, load) = psu6_model::signals::rigid::motion_and_load(u);
         let kin = rig.kinematics(&motion).map_err(|e| format!("{motion_name}, t = {t} s: {e}"))?;
         let forces =
             rig.inverse_dynamics(&rig.platform, &kin, &load).map_err(|e| format!("{motion_name}, t = {t} s: {e}"))?;

@@ -1,5 +1,5 @@
 //! `psu6`: build the FMUs, run the paper's pitch case or any motion, write CSV and plots, check a
-//! geometry. Run from the workspace root: `cargo run --release --bin psu6 -- <command>`.
+//! geometry. Run it in (or point it at, with --workspace) a psu6 checkout to build FMUs.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -12,6 +12,9 @@ use psu6_model::Rig;
 #[derive(Parser)]
 #[command(version, about = "The 6-PSU wind-tunnel manipulator as FMUs: build, simulate, check")]
 struct Cli {
+    /// The psu6 source tree to build in (default: the one containing the current folder).
+    #[arg(long, global = true, env = "PSU6_WORKSPACE")]
+    workspace: Option<PathBuf>,
     #[command(subcommand)]
     command: Command,
 }
@@ -42,27 +45,34 @@ enum Via {
 enum Command {
     /// Generate, build and package the FMI 2.0 (CS + ME) and FMI 3.0 (CS) FMUs.
     Fmu {
-        #[arg(long, default_value = DEFAULT_GEOMETRY_PATH)]
-        geometry: PathBuf,
-        #[arg(long, default_value = "target/fmu")]
-        out: PathBuf,
+        /// Geometry file [default: model/geometry/wind_tunnel.toml of the workspace].
+        #[arg(long)]
+        geometry: Option<PathBuf>,
+        /// Folder for the FMUs [default: target/fmu of the workspace].
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Run a motion law; write a CSV and PNG plots of slider displacements and forces.
     Simulate {
-        #[arg(long, default_value = DEFAULT_GEOMETRY_PATH)]
-        geometry: PathBuf,
+        /// Geometry file [default: the built-in wind-tunnel rig].
+        #[arg(long)]
+        geometry: Option<PathBuf>,
         #[command(flatten)]
         motion: MotionArgs,
         /// Through the generated code natively, or through the built FMU (`psu6 fmu` first).
         #[arg(long, value_enum, default_value = "native")]
         via: Via,
+        /// The FMU for `--via fmu` [default: the workspace's target/fmu/<name>.fmu].
+        #[arg(long)]
+        fmu: Option<PathBuf>,
         #[arg(long, default_value = "target/simulate")]
         out: PathBuf,
     },
     /// Validate a geometry and report mobility, home pose, Jacobian condition and the motion's extremes.
     Check {
-        #[arg(long, default_value = DEFAULT_GEOMETRY_PATH)]
-        geometry: PathBuf,
+        /// Geometry file [default: the built-in wind-tunnel rig].
+        #[arg(long)]
+        geometry: Option<PathBuf>,
         #[command(flatten)]
         motion: MotionArgs,
     },
@@ -84,56 +94,73 @@ impl MotionArgs {
     }
 }
 
-/// The generated code in this program is for one rig. For another, rebuild this program with
-/// `PSU6_GEOMETRY` and run the new build with the same arguments.
-fn ensure_native_code_for(rig: &Rig, geometry: &Path) -> Result<(), String> {
-    if psu6_codegen::fingerprint(rig) == psu6_rig::FINGERPRINT {
-        return Ok(());
+/// The rig of `geometry`, or the built-in default.
+fn load(geometry: Option<&Path>) -> Result<Rig, String> {
+    geometry.map_or_else(|| Ok(Rig::wind_tunnel()), |path| Rig::from_file(path).map_err(|e| e.to_string()))
+}
+
+/// Set in the program that [`simulate_in_own_build`] starts, against a loop.
+const OWN_BUILD: &str = "PSU6_OWN_BUILD";
+
+/// The generated code in this program is for one rig. For another, the workspace builds psu6
+/// for that rig in a target folder of its own, and that program runs with the same arguments.
+fn simulate_in_own_build(workspace: Option<&Path>, rig: &Rig, geometry: &Path) -> Result<ExitCode, String> {
+    if std::env::var_os(OWN_BUILD).is_some() {
+        return Err(format!("the psu6 built for rig `{}` has rig `{}`", rig.name, psu6_equations::RIG_NAME));
     }
-    if std::env::var_os("PSU6_REBUILT").is_some() {
-        return Err(format!("the rebuilt program still has rig `{}`, not `{}`", psu6_rig::RIG_NAME, rig.name));
-    }
-    eprintln!("regenerating the native code for rig `{}` ({})", rig.name, geometry.display());
+    let workspace = psu6::pack::find_workspace(workspace)?;
     let geometry = geometry.canonicalize().map_err(|e| format!("{}: {e}", geometry.display()))?;
-    let root = psu6::pack::workspace_root();
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let status = std::process::Command::new(cargo)
-        .current_dir(&root)
-        .args(["build", "--release", "--bin", "psu6"])
-        .env("PSU6_GEOMETRY", &geometry)
+    let target = workspace.join("target/rigs").join(&rig.name);
+    eprintln!("building psu6 for rig `{}` ({}) in {}", rig.name, geometry.display(), target.display());
+    let status = psu6::pack::cargo_build(&workspace, &geometry)
+        .args(["--bin", "psu6", "--target-dir"])
+        .arg(&target)
         .status()
         .map_err(|e| format!("cannot run cargo: {e}"))?;
     if !status.success() {
-        return Err(format!("rebuilding psu6 for {} failed", geometry.display()));
+        return Err(format!("building psu6 for {} failed", geometry.display()));
     }
-    use std::os::unix::process::CommandExt;
-    let error = std::process::Command::new(root.join("target/release/psu6"))
+    let status = std::process::Command::new(target.join("release/psu6"))
         .args(std::env::args_os().skip(1))
-        .env("PSU6_REBUILT", "1")
-        .exec();
-    Err(format!("cannot run the rebuilt psu6: {error}"))
+        .env(OWN_BUILD, "1")
+        .status()
+        .map_err(|e| format!("cannot run the psu6 built for rig `{}`: {e}", rig.name))?;
+    Ok(if status.success() { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
 
-fn simulate(geometry: &Path, motion: &MotionArgs, via: Via, out: &Path) -> Result<(), String> {
-    let rig = Rig::from_file(geometry).map_err(|e| e.to_string())?;
-    let (name, samples) = motion.samples()?;
-    let rows = match via {
-        Via::Native => {
-            ensure_native_code_for(&rig, geometry)?;
-            simulate::run_native(&samples)?
-        }
+struct SimulateArgs<'a> {
+    geometry: Option<&'a Path>,
+    motion: &'a MotionArgs,
+    via: Via,
+    fmu: Option<&'a Path>,
+    out: &'a Path,
+}
+
+fn simulate(workspace: Option<&Path>, args: SimulateArgs) -> Result<ExitCode, String> {
+    let rig = load(args.geometry)?;
+    let (name, samples) = args.motion.samples()?;
+    let rows = match args.via {
+        Via::Native => match args.geometry {
+            Some(geometry) if psu6_model::fingerprint(&rig) != psu6_equations::FINGERPRINT => {
+                return simulate_in_own_build(workspace, &rig, geometry);
+            }
+            _ => simulate::run_native(&samples)?,
+        },
         Via::Fmu => {
-            let fmu = psu6::pack::workspace_root().join("target/fmu").join(format!("{}.fmu", rig.name));
+            let fmu = match args.fmu {
+                Some(path) => path.to_path_buf(),
+                None => psu6::pack::find_workspace(workspace)
+                    .map_err(|e| format!("{e}; or name the FMU with --fmu PATH"))?
+                    .join("target/fmu")
+                    .join(format!("{}.fmu", rig.name)),
+            };
             if !fmu.exists() {
-                return Err(format!(
-                    "{} is missing: run `psu6 fmu --geometry {}` first",
-                    fmu.display(),
-                    geometry.display()
-                ));
+                return Err(format!("{} is missing: run `psu6 fmu` for this geometry first", fmu.display()));
             }
             simulate::run_fmu(&fmu, &samples)?
         }
     };
+    let out = args.out;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let stem = format!(
         "{}_{}",
@@ -160,32 +187,36 @@ fn simulate(geometry: &Path, motion: &MotionArgs, via: Via, out: &Path) -> Resul
     for path in [csv, displacement, force] {
         println!("{}", path.display());
     }
-    Ok(())
+    Ok(ExitCode::SUCCESS)
 }
 
-fn run(cli: Cli) -> Result<(), String> {
+fn run(cli: Cli) -> Result<ExitCode, String> {
+    let workspace = cli.workspace.as_deref();
     match cli.command {
         Command::Fmu { geometry, out } => {
-            let fmus = psu6::pack::build_fmus(&geometry, &out).map_err(|e| e.to_string())?;
+            let root = psu6::pack::find_workspace(workspace)?;
+            let geometry = geometry.unwrap_or_else(|| root.join(DEFAULT_GEOMETRY_PATH));
+            let out = out.unwrap_or_else(|| root.join("target/fmu"));
+            let fmus = psu6::pack::build_fmus(&root, &geometry, &out).map_err(|e| e.to_string())?;
             println!("{}\n{}", fmus.fmi2.display(), fmus.fmi3.display());
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
-        Command::Simulate { geometry, motion, via, out } => simulate(&geometry, &motion, via, &out),
+        Command::Simulate { geometry, motion, via, fmu, out } => simulate(
+            workspace,
+            SimulateArgs { geometry: geometry.as_deref(), motion: &motion, via, fmu: fmu.as_deref(), out: &out },
+        ),
         Command::Check { geometry, motion } => {
-            let rig = Rig::from_file(&geometry).map_err(|e| e.to_string())?;
+            let rig = load(geometry.as_deref())?;
             let (name, samples) = motion.samples()?;
             print!("{}", psu6::check::report(&rig, &samples, &name)?);
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
     }
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(message) => {
-            eprintln!("error: {message}");
-            ExitCode::FAILURE
-        }
-    }
+    run(Cli::parse()).unwrap_or_else(|message| {
+        eprintln!("error: {message}");
+        ExitCode::FAILURE
+    })
 }

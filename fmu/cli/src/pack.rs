@@ -7,8 +7,8 @@ use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use psu6_fmu_interface::description::{self, fmi2, fmi3};
-use psu6_fmu_interface::documentation;
+use psu6_fmu_package::description::{self, fmi2, fmi3};
+use psu6_fmu_package::documentation;
 use psu6_model::{GeometryError, Rig};
 
 /// Why packaging failed.
@@ -31,9 +31,25 @@ impl fmt::Display for PackError {
 
 impl std::error::Error for PackError {}
 
-/// The workspace this tool was built in: where cargo builds the library.
-pub fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().expect("the workspace exists")
+/// The psu6 source tree that FMUs are built in: `given` (`--workspace` or `PSU6_WORKSPACE`), else
+/// the nearest folder at or above the current one that holds it.
+pub fn find_workspace(given: Option<&Path>) -> Result<PathBuf, String> {
+    let is_workspace =
+        |dir: &Path| dir.join("Cargo.toml").is_file() && dir.join("codegen/equations/Cargo.toml").is_file();
+    if let Some(dir) = given {
+        return match dir.canonicalize() {
+            Ok(dir) if is_workspace(&dir) => Ok(dir),
+            _ => Err(format!("{} is not a psu6 source tree (no codegen/equations/Cargo.toml)", dir.display())),
+        };
+    }
+    let here = std::env::current_dir().map_err(|e| format!("the current folder: {e}"))?;
+    here.ancestors().find(|dir| is_workspace(dir)).map(Path::to_path_buf).ok_or_else(|| {
+        format!(
+            "building needs the psu6 source tree, and neither {} nor a folder above it is one: \
+             run psu6 inside a checkout, or pass --workspace DIR (or set PSU6_WORKSPACE)",
+            here.display()
+        )
+    })
 }
 
 /// Paths of the two FMUs written.
@@ -45,12 +61,10 @@ pub struct Fmus {
 
 /// Everything that describes the rig to an importer.
 pub fn describe(rig: &Rig) -> description::Rig {
-    let p = &rig.platform;
-    let i = &p.inertia;
     description::Rig {
         name: rig.name.clone(),
-        guid: psu6_fmu_interface::guid(psu6_codegen::fingerprint(rig)),
-        parameter_starts: [p.mass, p.com.x, p.com.y, p.com.z, i[(0, 0)], i[(1, 1)], i[(2, 2)], i[(0, 1)], i[(0, 2)], i[(1, 2)]],
+        guid: psu6_fmu_package::facts::guid(psu6_model::fingerprint(rig)),
+        parameter_starts: rig.platform.values(),
         description: format!(
             "6-PSU wind-tunnel manipulator `{}`: slider positions and driving forces from the platform pose, by generated closed-form Lagrange equations",
             rig.name
@@ -96,26 +110,26 @@ pub fn geometry_rows(rig: &Rig) -> Vec<(String, String)> {
     rows
 }
 
-/// Builds the library for `geometry` with cargo (progress on stderr) and returns its path.
-pub fn build_library(geometry: &Path) -> Result<PathBuf, PackError> {
+/// `cargo build --release` in `workspace` of the code generated for `geometry` (canonical).
+pub fn cargo_build(workspace: &Path, geometry: &Path) -> Command {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut command = Command::new(cargo);
-    command.current_dir(workspace_root()).args([
-        "build",
-        "--release",
-        "-p",
-        "psu6-fmu",
-        "--lib",
-        "--message-format=json-render-diagnostics",
-    ]);
+    command.current_dir(workspace).args(["build", "--release"]);
     // The default rig needs no variable: leaving it unset keeps cargo from rebuilding the
     // generated crate each time this and a plain `cargo build` alternate.
-    let default = workspace_root().join(psu6_model::geometry::DEFAULT_GEOMETRY_PATH);
+    let default = workspace.join(psu6_model::geometry::DEFAULT_GEOMETRY_PATH);
     if default.canonicalize().ok().as_deref() == Some(geometry) {
         command.env_remove("PSU6_GEOMETRY");
     } else {
         command.env("PSU6_GEOMETRY", geometry);
     }
+    command
+}
+
+/// Builds the library for `geometry` (canonical) with cargo (progress on stderr) and returns its path.
+pub fn build_library(workspace: &Path, geometry: &Path) -> Result<PathBuf, PackError> {
+    let mut command = cargo_build(workspace, geometry);
+    command.args(["-p", "psu6-fmu", "--lib", "--message-format=json-render-diagnostics"]);
     let mut child = command
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
@@ -150,11 +164,11 @@ fn write_fmu(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), PackError
     Ok(())
 }
 
-/// Validates the geometry, builds the library and writes both FMUs into `out`.
-pub fn build_fmus(geometry: &Path, out: &Path) -> Result<Fmus, PackError> {
+/// Validates the geometry, builds the library in `workspace` and writes both FMUs into `out`.
+pub fn build_fmus(workspace: &Path, geometry: &Path, out: &Path) -> Result<Fmus, PackError> {
     let rig = Rig::from_file(geometry).map_err(PackError::Geometry)?;
     let geometry = geometry.canonicalize().map_err(|e| PackError::Io(geometry.to_path_buf(), e))?;
-    let library = build_library(&geometry)?;
+    let library = build_library(workspace, &geometry)?;
     let binary = std::fs::read(&library).map_err(|e| PackError::Io(library.clone(), e))?;
     std::fs::create_dir_all(out).map_err(|e| PackError::Io(out.to_path_buf(), e))?;
     let described = describe(&rig);

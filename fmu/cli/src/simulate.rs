@@ -1,13 +1,12 @@
 //! `psu6 simulate`: a motion law through the generated model, natively or through the built
 //! FMU, into a CSV of inputs and outputs.
 
-use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use psu6_fmu_interface::variables::{
-    self, FIRST_ACCELERATION, FIRST_FORCE, FIRST_INPUT, FIRST_POSITION, FIRST_VELOCITY, INPUTS, REACHABLE,
-};
+use psu6_model::motion;
+use psu6_model::signals::rigid::{self, INPUT_COUNT, TABLE};
+use psu6_model::Wrench;
 
 /// Sample step of the built-in motion laws, s.
 pub const STEP: f64 = 1e-3;
@@ -23,30 +22,31 @@ pub enum MotionLaw {
     File(PathBuf),
 }
 
-/// The input names of the FMU, in value-reference order.
+/// The input names of the FMU, in table order.
 pub fn input_names() -> Vec<String> {
-    variables::table().into_iter().skip(FIRST_INPUT as usize).take(INPUTS).map(|v| v.name).collect()
+    rigid::INPUTS.map(|i| TABLE.name(i).expect("an input")).collect()
 }
 
-/// Input samples: times and the 24 FMU inputs (pose, rates, accelerations, load).
+/// Input samples: times and the 24 inputs (pose, rates, accelerations, load) in table order.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Samples {
     pub time: Vec<f64>,
-    pub inputs: Vec<[f64; INPUTS]>,
+    pub inputs: Vec<[f64; INPUT_COUNT]>,
 }
-
-/// Relative frequencies and phases of the multi-sine, per axis.
-const SINE6: [(f64, f64); 6] = [(1.0, 0.0), (1.3, 0.7), (1.7, 1.9), (0.7, 0.3), (1.1, 2.4), (0.9, 4.1)];
 
 impl Samples {
     pub fn from_law(law: &MotionLaw, duration: f64) -> Result<Samples, String> {
         if !(duration > 0.0 && duration.is_finite()) {
             return Err(format!("the duration must be positive, got {duration} s"));
         }
-        let (amplitude_deg, frequency, axes): (f64, f64, &[usize]) = match law {
+        /// A law's motion at (amplitude in degrees, frequency, time).
+        type Law = fn(f64, f64, f64) -> psu6_model::Motion;
+        let (amplitude_deg, frequency, motion_at): (f64, f64, Law) = match law {
             MotionLaw::File(path) => return Samples::from_csv(path),
-            MotionLaw::Pitch { amplitude_deg, frequency } => (*amplitude_deg, *frequency, &[4]),
-            MotionLaw::Sine6 { amplitude_deg, frequency } => (*amplitude_deg, *frequency, &[0, 1, 2, 3, 4, 5]),
+            MotionLaw::Pitch { amplitude_deg, frequency } => {
+                (*amplitude_deg, *frequency, |a, f, t| motion::pure_pitch(a.to_radians(), f, t))
+            }
+            MotionLaw::Sine6 { amplitude_deg, frequency } => (*amplitude_deg, *frequency, motion::sine6),
         };
         if !(frequency > 0.0 && frequency.is_finite() && amplitude_deg.is_finite()) {
             return Err(format!(
@@ -57,18 +57,8 @@ impl Samples {
         let mut samples = Samples::default();
         for k in 0..=count {
             let t = k as f64 * STEP;
-            let mut u = [0.0; INPUTS];
-            for &axis in axes {
-                let (ratio, phase) = if axes.len() == 1 { (1.0, 0.0) } else { SINE6[axis] };
-                let a = if axis < 3 { amplitude_deg * 2e-3 } else { amplitude_deg.to_radians() };
-                let w = 2.0 * PI * frequency * ratio;
-                let angle = w * t + phase;
-                u[axis] = a * angle.sin();
-                u[6 + axis] = a * w * angle.cos();
-                u[12 + axis] = -a * w * w * angle.sin();
-            }
             samples.time.push(t);
-            samples.inputs.push(u);
+            samples.inputs.push(rigid::inputs(&motion_at(amplitude_deg, frequency, t), &Wrench::default()));
         }
         Ok(samples)
     }
@@ -109,7 +99,7 @@ impl Samples {
             if samples.time.last().is_some_and(|&last| t <= last) {
                 return Err(format!("{} line {}: time {t} does not increase", path.display(), number + 1));
             }
-            let mut u = [0.0; INPUTS];
+            let mut u = [0.0; INPUT_COUNT];
             for &(i, k) in &columns {
                 u[k] = value(i)?;
             }
@@ -132,27 +122,43 @@ pub struct Row {
     pub forces: [f64; 6],
 }
 
-fn part(u: &[f64; INPUTS], k: usize) -> [f64; 6] {
-    u[6 * k..6 * k + 6].try_into().expect("six")
+/// The inputs' groups in the generated `evaluate`'s argument order.
+fn evaluate_arguments(u: &[f64; INPUT_COUNT]) -> [[f64; 6]; 4] {
+    let (motion, load) = rigid::motion_and_load(u);
+    [motion.q.into(), motion.qd.into(), motion.qdd.into(), load.values()]
 }
 
-/// Through the generated code compiled into this program (for the rig `psu6_rig::RIG_NAME`).
+/// Through the generated code compiled into this program (for the rig `psu6_equations::RIG_NAME`).
 pub fn run_native(samples: &Samples) -> Result<Vec<Row>, String> {
-    let params = psu6_rig::PlatformParams::DEFAULT;
+    let platform = psu6_equations::PLATFORM_DEFAULT;
     samples
         .time
         .iter()
         .zip(&samples.inputs)
         .map(|(t, u)| {
-            psu6_rig::evaluate(&part(u, 0), &part(u, 1), &part(u, 2), &part(u, 3), &params)
+            let [q, q_dot, q_ddot, load] = evaluate_arguments(u);
+            psu6_equations::evaluate(&q, &q_dot, &q_ddot, &load, &platform)
                 .map(|r| Row { s: r.s, s_dot: r.s_dot, s_ddot: r.s_ddot, forces: r.forces })
                 .map_err(|e| format!("t = {t} s: {e}"))
         })
         .collect()
 }
 
+/// The value references (signal indices) of the CSV's slider outputs, in CSV order.
+#[cfg(feature = "importer")]
+fn row_outputs() -> Vec<u32> {
+    use psu6_model::signals::Role;
+    rigid::CSV_GROUPS
+        .iter()
+        .filter(|&&key| TABLE.locate(TABLE.range(key).start).is_some_and(|(g, _)| g.role == Role::Output))
+        .flat_map(|&key| TABLE.range(key))
+        .map(|i| i as u32)
+        .collect()
+}
+
 /// Through the built FMI 2.0 FMU, co-simulation, with the `fmi` importer: inputs of sample k
 /// are held over the step from t_k, so the outputs read after it belong to sample k.
+#[cfg(feature = "importer")]
 pub fn run_fmu(fmu: &Path, samples: &Samples) -> Result<Vec<Row>, String> {
     use fmi::fmi2::import::Fmi2Import;
     use fmi::fmi2::instance::{CoSimulation as _, Common as _};
@@ -163,8 +169,8 @@ pub fn run_fmu(fmu: &Path, samples: &Samples) -> Result<Vec<Row>, String> {
     instance.setup_experiment(None, start, None).map_err(|e| context(&e))?;
     instance.enter_initialization_mode().map_err(|e| context(&e))?;
     instance.exit_initialization_mode().map_err(|e| context(&e))?;
-    let inputs: Vec<u32> = (FIRST_INPUT..FIRST_INPUT + INPUTS as u32).collect();
-    let outputs: Vec<u32> = (FIRST_POSITION..FIRST_FORCE + 6).collect();
+    let inputs: Vec<u32> = rigid::INPUTS.map(|i| i as u32).collect();
+    let outputs = row_outputs();
     let mut values = vec![0.0; outputs.len()];
     let mut reachable = [0];
     let mut rows = Vec::with_capacity(samples.time.len());
@@ -173,36 +179,33 @@ pub fn run_fmu(fmu: &Path, samples: &Samples) -> Result<Vec<Row>, String> {
         let at = |e: &dyn std::fmt::Display| format!("{}: t = {t} s: {e}", fmu.display());
         instance.set_real(&inputs, u).map_err(|e| at(&e))?;
         instance.do_step(*t, step, true).map_err(|e| at(&e))?;
-        instance.get_boolean(&[REACHABLE], &mut reachable).map_err(|e| at(&e))?;
+        instance.get_boolean(&[rigid::REACHABLE as u32], &mut reachable).map_err(|e| at(&e))?;
         if reachable[0] == 0 {
             return Err(at(
                 &"the FMU reports no valid solution for these inputs (reachable = false; its log names the chain)",
             ));
         }
         instance.get_real(&outputs, &mut values).map_err(|e| at(&e))?;
-        let six = |first: u32| -> [f64; 6] {
-            let i = (first - FIRST_POSITION) as usize;
-            values[i..i + 6].try_into().expect("six")
-        };
-        rows.push(Row {
-            s: six(FIRST_POSITION),
-            s_dot: six(FIRST_VELOCITY),
-            s_ddot: six(FIRST_ACCELERATION),
-            forces: six(FIRST_FORCE),
-        });
+        let mut groups = values.chunks_exact(6).map(|group| -> [f64; 6] { group.try_into().expect("six") });
+        let mut next = || groups.next().expect("four groups of six");
+        rows.push(Row { s: next(), s_dot: next(), s_ddot: next(), forces: next() });
     }
     Ok(rows)
 }
 
-/// The CSV header: time, the 18 pose inputs, L1..L6, their rates and accelerations, F1..F6.
+/// Without the `importer` feature there is no FMI importer in this program.
+#[cfg(not(feature = "importer"))]
+pub fn run_fmu(fmu: &Path, _samples: &Samples) -> Result<Vec<Row>, String> {
+    Err(format!(
+        "--via fmu needs the FMI importer, which this psu6 was built without (it needs libclang): \
+         rebuild with `cargo build --release --bin psu6 --features importer` to run {}",
+        fmu.display()
+    ))
+}
+
+/// The CSV header: time, the 18 motion inputs, L1..L6, their rates and accelerations, F1..F6.
 pub fn csv_header() -> Vec<String> {
-    let mut names = vec!["time".to_string()];
-    names.extend(input_names().into_iter().take(18));
-    for suffix in ["", "_dot", "_ddot"] {
-        names.extend((1..=6).map(|i| format!("L{i}{suffix}")));
-    }
-    names.extend((1..=6).map(|i| format!("F{i}")));
-    names
+    rigid::csv_columns()
 }
 
 /// CSV text, values in shortest exact form.
@@ -210,8 +213,10 @@ pub fn csv(samples: &Samples, rows: &[Row]) -> String {
     let mut text = csv_header().join(",");
     text.push('\n');
     for ((t, u), row) in samples.time.iter().zip(&samples.inputs).zip(rows) {
+        let (motion, _) = rigid::motion_and_load(u);
         write!(text, "{t:?}").unwrap();
-        for v in u[..18].iter().chain(&row.s).chain(&row.s_dot).chain(&row.s_ddot).chain(&row.forces) {
+        let outputs = row.s.iter().chain(&row.s_dot).chain(&row.s_ddot).chain(&row.forces);
+        for v in motion.q.iter().chain(motion.qd.iter()).chain(motion.qdd.iter()).chain(outputs) {
             write!(text, ",{v:?}").unwrap();
         }
         text.push('\n');

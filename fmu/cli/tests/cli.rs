@@ -70,6 +70,7 @@ fn pitch_csv_has_the_columns_and_the_numeric_models_values() {
 }
 
 #[test]
+#[cfg(feature = "importer")]
 fn native_and_fmu_paths_agree() {
     let (native, fmu) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     for motion in [&["--motion", "pitch"][..], &["--motion", "sine6", "--duration", "0.5"][..]] {
@@ -85,6 +86,14 @@ fn native_and_fmu_paths_agree() {
             }
         }
     }
+}
+
+#[test]
+#[cfg(not(feature = "importer"))]
+fn without_the_importer_via_fmu_says_how_to_get_it() {
+    let output = psu6(&["simulate", "--via", "fmu", "--fmu", "Cargo.toml"]);
+    assert!(!output.status.success());
+    assert!(stderr(&output).contains("--features importer"), "{}", stderr(&output));
 }
 
 #[test]

@@ -9,20 +9,8 @@ use std::io::Write;
 use std::process::ExitCode;
 
 use psu6_model::geometry::DEFAULT_GEOMETRY_PATH;
-use psu6_model::{motion, Rig, Wrench, POSE_NAMES};
-
-const PARAMETERS: [&str; 10] = [
-    "platform_mass",
-    "platform_com_x",
-    "platform_com_y",
-    "platform_com_z",
-    "platform_Ixx",
-    "platform_Iyy",
-    "platform_Izz",
-    "platform_Ixy",
-    "platform_Ixz",
-    "platform_Iyz",
-];
+use psu6_model::signals::{rigid, Key};
+use psu6_model::{motion, PlatformInertia, Rig, Wrench};
 
 fn run() -> Result<(), String> {
     let mut args = std::env::args().skip(1);
@@ -37,37 +25,20 @@ fn run() -> Result<(), String> {
         }
     }
     let rig = Rig::from_file(&geometry).map_err(|e| e.to_string())?;
-    let mut platform = rig.platform.clone();
+    let mut values = rig.platform.values();
+    let parameters = rigid::TABLE.range(Key::Platform);
     for setting in &settings {
         let (name, value) = setting.split_once('=').ok_or_else(|| format!("--set {setting}: expected name=value"))?;
         let value: f64 = value.parse().map_err(|_| format!("--set {setting}: {value:?} is not a number"))?;
-        let i = &mut platform.inertia;
-        match PARAMETERS.iter().position(|p| *p == name) {
-            Some(0) => platform.mass = value,
-            Some(k @ 1..=3) => platform.com[k - 1] = value,
-            Some(k @ 4..=6) => i[(k - 4, k - 4)] = value,
-            Some(7) => (i[(0, 1)], i[(1, 0)]) = (value, value),
-            Some(8) => (i[(0, 2)], i[(2, 0)]) = (value, value),
-            Some(9) => (i[(1, 2)], i[(2, 1)]) = (value, value),
-            _ => return Err(format!("--set {setting}: unknown parameter {name:?}")),
+        match rigid::TABLE.find(name).filter(|i| parameters.contains(i)) {
+            Some(index) => values[index - parameters.start] = value,
+            None => return Err(format!("--set {setting}: unknown parameter {name:?}")),
         }
     }
+    let platform = PlatformInertia::from_values(&values);
     platform.validate().map_err(|(key, message)| format!("platform {key}: {message}"))?;
 
-    let mut text = String::from("time");
-    for suffix in ["", "_dot", "_ddot"] {
-        for name in POSE_NAMES {
-            text += &format!(",{name}{suffix}");
-        }
-    }
-    for suffix in ["", "_dot", "_ddot"] {
-        for i in 1..=6 {
-            text += &format!(",L{i}{suffix}");
-        }
-    }
-    for i in 1..=6 {
-        text += &format!(",F{i}");
-    }
+    let mut text = rigid::csv_columns().join(",");
     text.push('\n');
     for k in 0..=2000 {
         let t = k as f64 * 1e-3;

@@ -11,7 +11,9 @@ fn generate(geometry: &Path, out: &Path, options: psu6_codegen::Options) {
         eprintln!("error: {error}");
         std::process::exit(1)
     });
-    let generated = psu6_codegen::generate_with(&rig, &geometry.display().to_string(), options);
+    // The file's name, not its path: the generated code is the same from any checkout.
+    let name = geometry.file_name().map_or_else(|| geometry.display().to_string(), |n| n.to_string_lossy().into());
+    let generated = psu6_codegen::generate_with(&rig, &name, options);
     std::fs::write(out, generated.code).expect("OUT_DIR is writable");
 }
 
@@ -24,6 +26,8 @@ fn main() {
         None => manifest.join("../../model/geometry/wind_tunnel.toml"),
     };
     let geometry = geometry.canonicalize().unwrap_or(geometry);
+    // For this package's tests and benchmarks only (the library never reads it).
+    println!("cargo:rustc-env=PSU6_BUILT_GEOMETRY={}", geometry.display());
     let (paired, one_lane) = (psu6_codegen::Options::default(), psu6_codegen::Options { pair_chains: false });
     generate(&geometry, &out.join("rig.rs"), paired);
     generate(&geometry, &out.join("rig_one_lane.rs"), one_lane);

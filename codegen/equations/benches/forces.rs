@@ -1,6 +1,6 @@
 //! Generated Lagrange forces against the numeric Newton–Euler path, on the same inputs.
 //!
-//! `cargo bench -p psu6-rig`: criterion's ns per evaluation for each, then one line with the
+//! `cargo bench -p psu6-equations`: criterion's ns per evaluation for each, then one line with the
 //! ratio from an interleaved measurement in the same run.
 
 use std::hint::black_box;
@@ -9,7 +9,6 @@ use std::time::Instant;
 use criterion::{criterion_group, Criterion};
 use psu6_model::sample::{random_motion, SplitMix64};
 use psu6_model::{Motion, Rig, Wrench};
-use psu6_rig::PlatformParams;
 
 struct Case {
     motion: Motion,
@@ -20,7 +19,7 @@ struct Case {
 }
 
 fn cases() -> (Rig, Vec<Case>) {
-    let rig = Rig::from_file(psu6_rig::GEOMETRY_SOURCE).unwrap();
+    let rig = Rig::from_file(env!("PSU6_BUILT_GEOMETRY")).unwrap();
     let mut rng = SplitMix64::new(42);
     let cases = (0..1024)
         .map(|_| {
@@ -32,11 +31,16 @@ fn cases() -> (Rig, Vec<Case>) {
     (rig, cases)
 }
 
-fn generated(cases: &[Case], params: &PlatformParams) -> f64 {
+fn generated(cases: &[Case], params: &[f64; 10]) -> f64 {
     let mut sum = 0.0;
     for c in cases {
-        let solution =
-            psu6_rig::evaluate(black_box(&c.q), black_box(&c.q_dot), black_box(&c.q_ddot), black_box(&c.load), params);
+        let solution = psu6_equations::evaluate(
+            black_box(&c.q),
+            black_box(&c.q_dot),
+            black_box(&c.q_ddot),
+            black_box(&c.load),
+            params,
+        );
         sum += black_box(solution.unwrap().forces[0]);
     }
     sum
@@ -57,7 +61,7 @@ fn numeric(rig: &Rig, cases: &[Case]) -> f64 {
 
 fn bench(c: &mut Criterion) {
     let (rig, cases) = cases();
-    let params = PlatformParams::DEFAULT;
+    let params = psu6_equations::PLATFORM_DEFAULT;
     let n = cases.len() as u64;
     let mut group = c.benchmark_group("slider forces (per 1024 states)");
     group.throughput(criterion::Throughput::Elements(n));
@@ -67,10 +71,10 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("generated kinematics (per 1024 states)");
     group.throughput(criterion::Throughput::Elements(n));
     group.bench_function("slider_positions", |b| {
-        b.iter(|| cases.iter().map(|c| psu6_rig::slider_positions(black_box(&c.q)).unwrap()[0]).sum::<f64>())
+        b.iter(|| cases.iter().map(|c| psu6_equations::slider_positions(black_box(&c.q)).unwrap()[0]).sum::<f64>())
     });
     group.bench_function("jacobian", |b| {
-        b.iter(|| cases.iter().map(|c| psu6_rig::jacobian(black_box(&c.q)).unwrap()[0][0]).sum::<f64>())
+        b.iter(|| cases.iter().map(|c| psu6_equations::jacobian(black_box(&c.q)).unwrap()[0][0]).sum::<f64>())
     });
     group.finish();
 }
@@ -78,7 +82,7 @@ fn bench(c: &mut Criterion) {
 /// Interleaved rounds, median per evaluation: both sides see the same machine load.
 fn ratio() {
     let (rig, cases) = cases();
-    let params = PlatformParams::DEFAULT;
+    let params = psu6_equations::PLATFORM_DEFAULT;
     let (mut fast, mut slow) = (Vec::new(), Vec::new());
     for _ in 0..101 {
         let start = Instant::now();

@@ -1,13 +1,13 @@
 //! The modelDescription serializes, parses back to the same structure, and says what users
 //! script against: exact names, SI units, deg display units, dependencies.
 
-use psu6_fmu_interface::description::{fmi2, fmi3, parse, Rig};
-use psu6_fmu_interface::variables::{table, Causality, FIRST_PARAMETER};
+use psu6_fmu_package::description::{fmi2, fmi3, parse, Rig};
+use psu6_fmu_package::variables::{table, Causality, FIRST_PARAMETER};
 
 fn rig() -> Rig {
     Rig {
         name: "test_rig".into(),
-        guid: psu6_fmu_interface::guid(0x0123_4567_89ab_cdef_0011_2233_4455_6677),
+        guid: psu6_fmu_package::facts::guid(0x0123_4567_89ab_cdef_0011_2233_4455_6677),
         parameter_starts: [20.0, 0.05, 0.0, -0.03, 0.5, 2.0, 2.3, 0.0, -0.08, 0.0],
         description: "a <test> & \"rig\"".into(),
         generation_tool: "psu6 test".into(),

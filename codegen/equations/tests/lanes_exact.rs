@@ -5,9 +5,12 @@
 use psu6_model::sample::{random_motion, SplitMix64};
 use psu6_model::Rig;
 
-psu6_rig::generated_module!(one_lane, "rig_one_lane.rs");
-psu6_rig::generated_module!(skew, "skew_rig.rs");
-psu6_rig::generated_module!(skew_one_lane, "skew_rig_one_lane.rs");
+mod common;
+
+use common::Evaluate;
+
+psu6_equations::generated_module!(one_lane, "rig_one_lane.rs");
+psu6_equations::generated_module!(skew_one_lane, "skew_rig_one_lane.rs");
 
 fn bits(values: &[f64]) -> Vec<u64> {
     values.iter().map(|v| v.to_bits()).collect()
@@ -16,21 +19,29 @@ fn bits(values: &[f64]) -> Vec<u64> {
 /// What a test compares of one evaluation: the bits of every output, or the error's text.
 type Outcome = Result<Vec<u64>, String>;
 
-macro_rules! outcome {
-    ($module:ident, $q:expr, $q_dot:expr, $q_ddot:expr, $load:expr) => {{
-        let params = $module::PlatformParams::DEFAULT;
-        $module::evaluate($q, $q_dot, $q_ddot, $load, &params)
-            .map(|r| {
-                let mut all = [r.s, r.s_dot, r.s_ddot, r.forces].concat();
-                all.extend(r.jacobian.as_flattened());
-                bits(&all)
-            })
-            .map_err(|e| e.to_string())
-    }};
+fn outcome(
+    evaluate: Evaluate,
+    platform: &[f64; 10],
+    q: &[f64; 6],
+    q_dot: &[f64; 6],
+    q_ddot: &[f64; 6],
+    load: &[f64; 6],
+) -> Outcome {
+    evaluate(q, q_dot, q_ddot, load, platform)
+        .map(|r| {
+            let mut all = [r.s, r.s_dot, r.s_ddot, r.forces].concat();
+            all.extend(r.jacobian.as_flattened());
+            bits(&all)
+        })
+        .map_err(|e| e.to_string())
 }
 
-/// `(paired, one lane)` outcomes of 10,000 states of `rig`, every tenth well outside the workspace.
-fn compare(rig: &Rig, run: impl Fn(&[f64; 6], &[f64; 6], &[f64; 6], &[f64; 6]) -> (Outcome, Outcome)) {
+/// `paired` and `one_lane` agree on 10,000 states of `rig`, every tenth well outside the workspace.
+fn compare(rig: &Rig, paired: Evaluate, one_lane: Evaluate) {
+    let platform = rig.platform.values();
+    let run = |q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6], load: &[f64; 6]| {
+        (outcome(paired, &platform, q, q_dot, q_ddot, load), outcome(one_lane, &platform, q, q_dot, q_ddot, load))
+    };
     let mut rng = SplitMix64::new(7);
     let (mut compared, mut failed) = (0, 0);
     for k in 0..10_000 {
@@ -53,19 +64,18 @@ fn compare(rig: &Rig, run: impl Fn(&[f64; 6], &[f64; 6], &[f64; 6], &[f64; 6]) -
 
 #[test]
 fn the_built_rig_paired_and_one_lane_agree_bit_for_bit() {
-    let rig = Rig::from_file(psu6_rig::GEOMETRY_SOURCE).unwrap();
-    compare(&rig, |q, q_dot, q_ddot, load| {
-        (outcome!(psu6_rig, q, q_dot, q_ddot, load), outcome!(one_lane, q, q_dot, q_ddot, load))
-    });
+    let built = common::built();
+    compare(&built.rig, built.evaluate, one_lane::evaluate);
     let q = [0.01, -0.02, 0.03, 0.04, -0.05, 0.06];
     let positions = |s: [f64; 6]| bits(&s);
-    assert_eq!(psu6_rig::slider_positions(&q).map(positions).ok(), one_lane::slider_positions(&q).map(positions).ok());
+    assert_eq!(
+        psu6_equations::slider_positions(&q).map(positions).ok(),
+        one_lane::slider_positions(&q).map(positions).ok()
+    );
 }
 
 #[test]
 fn the_skew_rig_paired_and_one_lane_agree_bit_for_bit() {
-    let rig = Rig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/skew_rig.toml")).unwrap();
-    compare(&rig, |q, q_dot, q_ddot, load| {
-        (outcome!(skew, q, q_dot, q_ddot, load), outcome!(skew_one_lane, q, q_dot, q_ddot, load))
-    });
+    let skew = common::skew();
+    compare(&skew.rig, skew.evaluate, skew_one_lane::evaluate);
 }

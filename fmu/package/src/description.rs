@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use psu6_fmu::facts::LOG_CATEGORIES;
+
 use crate::variables::{self, Causality, Kind, Quantity, Variable, DEGREES_PER_RADIAN};
 
 /// What differs between rigs.
@@ -10,10 +12,10 @@ use crate::variables::{self, Causality, Kind, Quantity, Variable, DEGREES_PER_RA
 pub struct Rig {
     /// The geometry's name: model name and model identifier.
     pub name: String,
-    /// From [`crate::guid`].
+    /// From `psu6_fmu::facts::guid`.
     pub guid: String,
     /// Start values of the ten platform parameters.
-    pub parameter_starts: [f64; variables::PARAMETERS],
+    pub parameter_starts: [f64; 10],
     pub description: String,
     pub generation_tool: String,
 }
@@ -22,13 +24,6 @@ pub struct Rig {
 pub const START_TIME: f64 = 0.0;
 pub const STOP_TIME: f64 = 2.0;
 pub const STEP_SIZE: f64 = 1e-3;
-
-/// Log categories, in both versions.
-pub const LOG_CATEGORIES: [(&str, &str); 3] = [
-    ("logStatusWarning", "a result could not be computed: the inputs or chain are named"),
-    ("logStatusError", "a call failed: wrong arguments or call sequence"),
-    ("logEvents", "calls and state changes"),
-];
 
 /// Exact, shortest text of a double (Rust's `{:?}` round-trips and is a valid xs:double).
 fn real(value: f64) -> String {
@@ -164,7 +159,7 @@ fn initial(v: &Variable) -> Option<String> {
 }
 
 fn declared_type(v: &Variable) -> Option<String> {
-    v.quantity.type_name().map(str::to_string)
+    v.quantity.name().map(str::to_string)
 }
 
 /// Parses XML text back into `T` (for tests and tools).
@@ -343,10 +338,7 @@ pub mod fmi2 {
                 .map(|v| Unknown {
                     index: index(v.value_reference),
                     dependencies: ints(
-                        &variables::dependencies(v.depends, at_initialization)
-                            .into_iter()
-                            .map(index)
-                            .collect::<Vec<_>>(),
+                        &variables::dependencies(v, at_initialization).into_iter().map(index).collect::<Vec<_>>(),
                     ),
                 })
                 .collect(),
@@ -380,9 +372,9 @@ pub mod fmi2 {
                     .map(|q| {
                         let unit = q.unit().expect("quantities with units");
                         SimpleType {
-                            name: q.type_name().expect("named").to_string(),
+                            name: q.name().expect("named").to_string(),
                             real: RealType {
-                                quantity: q.type_name().expect("named").to_string(),
+                                quantity: q.name().expect("named").to_string(),
                                 unit: unit.name.to_string(),
                                 display_unit: unit.display.map(str::to_string),
                             },
@@ -557,7 +549,7 @@ pub mod fmi3 {
         let outputs = || table.iter().filter(|v| v.causality == Causality::Output);
         let dependency = |v: &Variable, at_initialization| Dependency {
             value_reference: v.value_reference,
-            dependencies: ints(&variables::dependencies(v.depends, at_initialization)),
+            dependencies: ints(&variables::dependencies(v, at_initialization)),
         };
         let mut unknowns: Vec<Unknown> = outputs().map(|v| Unknown::Output(dependency(v, false))).collect();
         unknowns.extend(outputs().map(|v| Unknown::InitialUnknown(dependency(v, true))));
@@ -582,8 +574,8 @@ pub mod fmi3 {
                     .map(|q| {
                         let unit = q.unit().expect("quantities with units");
                         Float64Type {
-                            name: q.type_name().expect("named").to_string(),
-                            quantity: q.type_name().expect("named").to_string(),
+                            name: q.name().expect("named").to_string(),
+                            quantity: q.name().expect("named").to_string(),
                             unit: unit.name.to_string(),
                             display_unit: unit.display.map(str::to_string),
                         }

@@ -1,0 +1,39 @@
+//! Shared by the tests that run generated rigs against psu6-model: the built rig and the skew
+//! rig, each with its generated functions.
+
+#![allow(dead_code)]
+
+use psu6_equations::{PoseError, Solution};
+use psu6_model::{Motion, PlatformInertia, Rig, Wrench};
+
+psu6_equations::generated_module!(pub skew_rig, "skew_rig.rs");
+
+/// The generated `evaluate` of a rig (every rig's has this signature).
+pub type Evaluate = fn(&[f64; 6], &[f64; 6], &[f64; 6], &[f64; 6], &[f64; 10]) -> Result<Solution, PoseError>;
+pub type Positions = fn(&[f64; 6]) -> Result<[f64; 6], PoseError>;
+
+/// A rig and its generated code.
+pub struct Generated {
+    pub rig: Rig,
+    pub evaluate: Evaluate,
+    pub positions: Positions,
+}
+
+impl Generated {
+    /// `evaluate` of a motion, load and platform as psu6-model holds them.
+    pub fn solve(&self, motion: &Motion, load: &Wrench, platform: &PlatformInertia) -> Result<Solution, PoseError> {
+        (self.evaluate)(&motion.q.into(), &motion.qd.into(), &motion.qdd.into(), &load.values(), &platform.values())
+    }
+}
+
+/// The rig this package was built for (PSU6_GEOMETRY, default the wind-tunnel rig).
+pub fn built() -> Generated {
+    let rig = Rig::from_file(env!("PSU6_BUILT_GEOMETRY")).unwrap();
+    Generated { rig, evaluate: psu6_equations::evaluate, positions: psu6_equations::slider_positions }
+}
+
+/// The test rig with tilted rails and chains of different shapes.
+pub fn skew() -> Generated {
+    let rig = Rig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/skew_rig.toml")).unwrap();
+    Generated { rig, evaluate: skew_rig::evaluate, positions: skew_rig::slider_positions }
+}

@@ -1,0 +1,144 @@
+//! Jᵀ·x = b for the 6×6 Jacobian, by Gaussian elimination with partial pivoting.
+//!
+//! Generic over [`Real`] so that the generator can count its operations by running it on a
+//! counting number type; for f64 every loop has constant bounds and unrolls into straight-line
+//! code whose rows stay in registers.
+
+use core::ops::{Add, Div, Mul, Sub};
+
+/// What the solve needs of a number.
+pub trait Real:
+    Copy + PartialOrd + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
+{
+    fn from_f64(value: f64) -> Self;
+    fn abs(self) -> Self;
+    fn max(self, other: Self) -> Self;
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn from_f64(value: f64) -> f64 {
+        value
+    }
+    #[inline(always)]
+    fn abs(self) -> f64 {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, other: f64) -> f64 {
+        f64::max(self, other)
+    }
+}
+
+/// Solves Jᵀ·x = b; None if J is singular: a pivot at most 1e-12 of the largest (each pivot is
+/// its column's largest entry left). No early exit: a zero pivot only yields non-finite values,
+/// which the one final check discards, so the elimination has no data-dependent exits.
+#[inline(always)]
+pub fn solve_transposed<T: Real>(jacobian: &[[T; 6]; 6], b: &[T; 6]) -> Option<[T; 6]> {
+    // Row i of the augmented matrix [Jᵀ | b].
+    let mut rows: [[T; 7]; 6] =
+        core::array::from_fn(|i| core::array::from_fn(|j| if j < 6 { jacobian[j][i] } else { b[i] }));
+    // One call per column with the column as a constant, so that every index is known at compile
+    // time and the matrix lives in registers (a loop over columns is too large to unroll).
+    let inverse_pivots = [
+        eliminate::<T, 0>(&mut rows),
+        eliminate::<T, 1>(&mut rows),
+        eliminate::<T, 2>(&mut rows),
+        eliminate::<T, 3>(&mut rows),
+        eliminate::<T, 4>(&mut rows),
+        eliminate::<T, 5>(&mut rows),
+    ];
+    let mut x = [T::from_f64(0.0); 6];
+    substitute::<T, 5>(&rows, &inverse_pivots, &mut x);
+    substitute::<T, 4>(&rows, &inverse_pivots, &mut x);
+    substitute::<T, 3>(&rows, &inverse_pivots, &mut x);
+    substitute::<T, 2>(&rows, &inverse_pivots, &mut x);
+    substitute::<T, 1>(&rows, &inverse_pivots, &mut x);
+    substitute::<T, 0>(&rows, &inverse_pivots, &mut x);
+    let magnitude = |k: usize| rows[k][k].abs();
+    // A balanced tree: three levels instead of a chain of five.
+    let largest =
+        magnitude(0).max(magnitude(1).max(magnitude(2))).max(magnitude(3).max(magnitude(4).max(magnitude(5))));
+    let tolerance = T::from_f64(1e-12) * largest;
+    if !(0..6).all(|k| magnitude(k) > tolerance) {
+        return None;
+    }
+    Some(x)
+}
+
+/// Column `K`: the largest remaining entry to the pivot row `K`, then eliminated from the rows
+/// below. Returns 1/pivot.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // two rows by one index
+fn eliminate<T: Real, const K: usize>(rows: &mut [[T; 7]; 6]) -> T {
+    for candidate in K + 1..6 {
+        // A swap of the live columns as selects: no branch.
+        let swap = rows[candidate][K].abs() > rows[K][K].abs();
+        for j in K..7 {
+            let (pivot, other) = (rows[K][j], rows[candidate][j]);
+            rows[K][j] = if swap { other } else { pivot };
+            rows[candidate][j] = if swap { pivot } else { other };
+        }
+    }
+    let inverse_pivot = T::from_f64(1.0) / rows[K][K];
+    for row in K + 1..6 {
+        let factor = rows[row][K] * inverse_pivot;
+        for j in K + 1..7 {
+            rows[row][j] = rows[row][j] - factor * rows[K][j];
+        }
+    }
+    inverse_pivot
+}
+
+/// Back substitution for unknown `K`, the later ones known.
+#[inline(always)]
+fn substitute<T: Real, const K: usize>(rows: &[[T; 7]; 6], inverse_pivots: &[T; 6], x: &mut [T; 6]) {
+    let mut sum = rows[K][6];
+    for j in K + 1..6 {
+        sum = sum - rows[K][j] * x[j];
+    }
+    x[K] = sum * inverse_pivots[K];
+}
+
+#[cfg(test)]
+mod tests {
+    use super::solve_transposed;
+
+    fn transpose_times(j: &[[f64; 6]; 6], x: &[f64; 6]) -> [f64; 6] {
+        core::array::from_fn(|i| (0..6).map(|k| j[k][i] * x[k]).sum())
+    }
+
+    #[test]
+    fn solves_a_system_that_needs_pivoting() {
+        // Zero diagonal: every column needs a swap.
+        let j: [[f64; 6]; 6] = core::array::from_fn(|i| {
+            core::array::from_fn(|k| if k == (i + 1) % 6 { 2.0 + i as f64 } else { 0.1 * (i + k) as f64 })
+        });
+        let x_true = [1.0, -2.0, 3.0, -4.0, 5.0, -6.0];
+        let b = transpose_times(&j, &x_true);
+        let x = solve_transposed(&j, &b).expect("regular");
+        for (a, e) in x.iter().zip(x_true) {
+            assert!((a - e).abs() < 1e-12, "{x:?}");
+        }
+    }
+
+    #[test]
+    fn a_singular_or_non_finite_matrix_has_no_solution() {
+        let mut j = [[0.0; 6]; 6];
+        for (i, row) in j.iter_mut().enumerate() {
+            row[i] = 1.0;
+        }
+        assert!(solve_transposed(&j, &[1.0; 6]).is_some());
+        let mut singular = j;
+        singular[5] = singular[4];
+        assert_eq!(solve_transposed(&singular, &[1.0; 6]), None);
+        let mut nearly = j;
+        nearly[5][5] = 1e-13;
+        assert_eq!(solve_transposed(&nearly, &[1.0; 6]), None);
+        nearly[5][5] = 1e-11;
+        assert!(solve_transposed(&nearly, &[1.0; 6]).is_some());
+        let mut nan = j;
+        nan[2][3] = f64::NAN;
+        assert_eq!(solve_transposed(&nan, &[1.0; 6]), None);
+    }
+}

@@ -1,0 +1,235 @@
+//! Lowering: DAG nodes to `let`s of straight-line Rust.
+//!
+//! Every operation becomes one `let` (two paired operations one `Pair` `let`, see
+//! [`crate::lanes`]); a function body holds only the nodes its outputs reach, each after its
+//! operands.
+
+use std::collections::{HashMap, HashSet};
+
+use proc_macro2::{Ident, Literal, TokenStream};
+use quote::{format_ident, quote};
+
+use super::guards::Guard;
+use crate::expr::{Expr, Graph, Node};
+use crate::lanes::{LanePair, Operand, Pairing};
+
+/// A number as a literal token, its sign outside.
+pub fn literal(value: f64) -> TokenStream {
+    let lit = Literal::f64_unsuffixed(value.abs());
+    if value.is_sign_negative() {
+        quote!(-#lit)
+    } else {
+        quote!(#lit)
+    }
+}
+
+/// A function body under construction: the `let`s so far and the name of each emitted node.
+///
+/// Nodes are emitted on demand, operands first: a node that `pairing` computes in a lane of a
+/// two-lane value is emitted as that pair, and read as a scalar only where a scalar needs it.
+pub struct Body<'a> {
+    graph: &'a Graph,
+    pairing: &'a Pairing,
+    names: &'a HashMap<Expr, Ident>,
+    /// Nodes that need both sin and cos of their angle, for one `sin_cos` call.
+    sin_and_cos: HashSet<Expr>,
+    idents: HashMap<Expr, Ident>,
+    pair_idents: HashMap<usize, Ident>,
+    splats: HashMap<Expr, Ident>,
+    pub tokens: TokenStream,
+}
+
+impl<'a> Body<'a> {
+    /// The `let`s for everything `roots` need: the inputs read from `sources`, each guard's
+    /// values and its check, then the rest.
+    pub fn new(
+        graph: &'a Graph,
+        sources: &HashMap<Expr, TokenStream>,
+        roots: &[Expr],
+        names: &'a HashMap<Expr, Ident>,
+        guards: &[Guard],
+        pairing: &'a Pairing,
+    ) -> Body<'a> {
+        let needed = graph.reachable(roots);
+        let is_needed = |e: Option<Expr>| e.is_some_and(|e| needed.binary_search(&e).is_ok());
+        let sin_and_cos = needed
+            .iter()
+            .filter_map(|&e| match graph.node(e) {
+                Node::Sin(a) if is_needed(graph.find(Node::Cos(a))) => Some(a),
+                _ => None,
+            })
+            .collect();
+        let mut body = Body {
+            graph,
+            pairing,
+            names,
+            sin_and_cos,
+            idents: HashMap::new(),
+            pair_idents: HashMap::new(),
+            splats: HashMap::new(),
+            tokens: TokenStream::new(),
+        };
+        for &e in &needed {
+            if let (true, Node::Symbol(s)) = (graph.is_input(e), graph.node(e)) {
+                let ident = format_ident!("{}", graph.symbol_name(s));
+                let source = &sources[&e];
+                body.tokens.extend(quote!(let #ident = #source;));
+                body.idents.insert(e, ident);
+            }
+        }
+        // Stage by stage: what each guard reads, its check, and at last everything else.
+        for guard in guards.iter().filter_map(|g| g.within(&needed)) {
+            let values: Vec<Expr> = guard.values.iter().map(|&(_, e)| e).collect();
+            for e in graph.reachable(&values) {
+                body.ensure(e);
+            }
+            let check = guard.tokens(&mut body);
+            body.tokens.extend(check);
+        }
+        for e in needed {
+            body.ensure(e);
+        }
+        body
+    }
+
+    /// Emits `e` (as a scalar, or as the pair that computes it) if it is not emitted yet.
+    fn ensure(&mut self, e: Expr) {
+        match self.pairing.owner.get(&e) {
+            Some(&(pair, _)) => {
+                self.pair(pair);
+            }
+            None => {
+                self.scalar(e);
+            }
+        }
+    }
+
+    /// The token for `e` as a scalar operand: a literal, or the name of a symbol or temporary,
+    /// emitting it (or reading it out of its pair) first if needed.
+    pub fn scalar(&mut self, e: Expr) -> TokenStream {
+        if let Some(value) = self.graph.known_value(e) {
+            return literal(value);
+        }
+        if let Some(ident) = self.idents.get(&e) {
+            return quote!(#ident);
+        }
+        let ident = self.names.get(&e).cloned().unwrap_or_else(|| format_ident!("t{}", e.index()));
+        if let Some(&(pair, lane)) = self.pairing.owner.get(&e) {
+            let pair = self.pair(pair);
+            let read = if lane == 0 { quote!(#pair.low()) } else { quote!(#pair.high()) };
+            self.tokens.extend(quote!(let #ident = #read;));
+        } else {
+            match self.graph.node(e) {
+                Node::Sin(a) | Node::Cos(a) if self.sin_and_cos.contains(&a) => return self.sin_cos(e, a),
+                _ => {
+                    let value = self.value(e);
+                    self.tokens.extend(quote!(let #ident = #value;));
+                }
+            }
+        }
+        self.idents.insert(e, ident.clone());
+        quote!(#ident)
+    }
+
+    /// sin and cos of one angle in one `sin_cos` call.
+    fn sin_cos(&mut self, e: Expr, angle: Expr) -> TokenStream {
+        let operand = self.scalar(angle);
+        let (sin, cos) = (self.graph.find(Node::Sin(angle)), self.graph.find(Node::Cos(angle)));
+        let (sin, cos) = (sin.expect("sin is in the graph"), cos.expect("cos is in the graph"));
+        let (si, ci) = (format_ident!("sin_{}", sin.index()), format_ident!("cos_{}", cos.index()));
+        self.tokens.extend(quote!(let (#si, #ci) = #operand.sin_cos();));
+        self.idents.insert(sin, si);
+        self.idents.insert(cos, ci);
+        let ident = &self.idents[&e];
+        quote!(#ident)
+    }
+
+    /// The name of pair `id`, emitting it (operands first) if needed.
+    fn pair(&mut self, id: usize) -> Ident {
+        if let Some(ident) = self.pair_idents.get(&id) {
+            return ident.clone();
+        }
+        let LanePair { lanes: [a, b], operands } = self.pairing.pairs[id].clone();
+        let ident = match (self.names.get(&a), self.names.get(&b)) {
+            (Some(x), Some(y)) => format_ident!("{}_{}", x, y),
+            _ => format_ident!("p{}_{}", a.index(), b.index()),
+        };
+        let operands: Vec<TokenStream> = operands
+            .into_iter()
+            .map(|o| match o {
+                Operand::Shared(e) => self.splat(e),
+                Operand::Constants(x, y) => {
+                    let (x, y) = (literal(x), literal(y));
+                    quote!(Pair::new(#x, #y))
+                }
+                Operand::Pair(child) => {
+                    let child = self.pair(child);
+                    quote!(#child)
+                }
+            })
+            .collect();
+        // Lane 0's operation; its operands may be in the other order for + and ×, which are exact
+        // either way.
+        let value = written(self.graph.node(a), &operands);
+        self.tokens.extend(quote!(let #ident = #value;));
+        self.pair_idents.insert(id, ident.clone());
+        ident
+    }
+
+    /// `e` in both lanes, emitted once.
+    fn splat(&mut self, e: Expr) -> TokenStream {
+        if let Some(value) = self.graph.known_value(e) {
+            let value = literal(value);
+            return quote!(Pair::splat(#value));
+        }
+        if let Some(ident) = self.splats.get(&e) {
+            return quote!(#ident);
+        }
+        let scalar = self.scalar(e);
+        let ident = format_ident!("{}_both", scalar.to_string());
+        self.tokens.extend(quote!(let #ident = Pair::splat(#scalar);));
+        self.splats.insert(e, ident.clone());
+        quote!(#ident)
+    }
+
+    /// The operation of `e` on scalar operands.
+    fn value(&mut self, e: Expr) -> TokenStream {
+        let node = self.graph.node(e);
+        let operands: Vec<TokenStream> = node.children().map(|c| self.scalar(c)).collect();
+        written(node, &operands)
+    }
+
+    /// `[a, b, …]` of the values as scalars.
+    pub fn array(&mut self, values: &[Expr]) -> TokenStream {
+        let items: Vec<TokenStream> = values.iter().map(|&e| self.scalar(e)).collect();
+        quote!([#(#items),*])
+    }
+}
+
+/// `node`'s operation written on `operands` (scalars or pairs alike); a power as repeated
+/// products, exact and inline, unlike a library power.
+fn written(node: Node, operands: &[TokenStream]) -> TokenStream {
+    let (a, b) = (&operands[0], operands.get(1));
+    match node {
+        Node::Const(_) | Node::Symbol(_) => unreachable!("leaves are operands, not operations"),
+        Node::Add(..) => quote!(#a + #b),
+        Node::Sub(..) => quote!(#a - #b),
+        Node::Mul(..) => quote!(#a * #b),
+        Node::Div(..) => quote!(#a / #b),
+        Node::Neg(_) => quote!(-#a),
+        Node::Powi(_, n) => {
+            let mut product = a.clone();
+            for _ in 1..n.unsigned_abs() {
+                product = quote!(#product * #a);
+            }
+            if n < 0 {
+                quote!(1.0 / (#product))
+            } else {
+                product
+            }
+        }
+        Node::Sqrt(_) => quote!(#a.sqrt()),
+        Node::Sin(_) => quote!(#a.sin()),
+        Node::Cos(_) => quote!(#a.cos()),
+    }
+}

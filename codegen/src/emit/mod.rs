@@ -1,0 +1,233 @@
+//! Emission: the rig's equations as straight-line Rust functions, built with `quote!` and
+//! printed once by prettyplease. Only what follows from the geometry is emitted; the types and
+//! the solve the functions use are hand-written in psu6-kernel.
+//!
+//! - [`lower`]: DAG nodes to `let`s, scalar or paired;
+//! - [`guards`]: the finiteness, reach and singularity checks;
+//! - this module: the generated API (which function returns what, and where inputs are read).
+
+mod guards;
+mod lower;
+
+use std::collections::HashMap;
+
+use proc_macro2::{Ident, Literal, TokenStream};
+use psu6_model::signals::{rigid::TABLE, Key};
+use psu6_model::Rig;
+use quote::{format_ident, quote};
+
+use crate::expr::{Expr, Graph};
+use crate::lagrange::Equations;
+use crate::lanes::Pairing;
+use guards::{Guard, GuardKind};
+use lower::{literal, Body};
+
+/// The argument through which the generated functions read an input group.
+fn argument(key: Key) -> Ident {
+    let name = match key {
+        Key::Pose => "q",
+        Key::PoseRate => "q_dot",
+        Key::PoseAcceleration => "q_ddot",
+        Key::Load => "load",
+        Key::Platform => "platform",
+        other => unreachable!("{other:?} is not an input of the generated code"),
+    };
+    format_ident!("{name}")
+}
+
+/// How each input symbol is read (`q_dot[3]`) and what users call it (`roll_dot`).
+fn input_sources(eq: &Equations) -> (HashMap<Expr, TokenStream>, HashMap<Expr, String>) {
+    let (mut sources, mut labels) = (HashMap::new(), HashMap::new());
+    for (key, symbols) in eq.inputs.groups() {
+        let array = argument(key);
+        for (k, (&e, name)) in symbols.iter().zip(TABLE.names(key)).enumerate() {
+            let index = Literal::usize_unsuffixed(k);
+            sources.insert(e, quote!(#array[#index]));
+            labels.insert(e, name);
+        }
+    }
+    (sources, labels)
+}
+
+/// One emitted function: what it reads and the roots it returns.
+struct FunctionSpec {
+    signature: TokenStream,
+    doc: &'static str,
+    roots: Vec<Expr>,
+}
+
+struct Emitter<'a> {
+    eq: &'a Equations,
+    sources: HashMap<Expr, TokenStream>,
+    labels: HashMap<Expr, String>,
+    names: HashMap<Expr, Ident>,
+    guards: Vec<Guard>,
+    pairing: &'a Pairing,
+}
+
+impl Emitter<'_> {
+    /// The finiteness check of every input the roots read.
+    fn finiteness_check(&self, roots: &[Expr]) -> TokenStream {
+        let graph = &self.eq.graph;
+        let symbols: Vec<Expr> = graph.reachable(roots).into_iter().filter(|&e| graph.is_input(e)).collect();
+        let reads: Vec<TokenStream> = symbols.iter().map(|e| self.sources[e].clone()).collect();
+        let labels: Vec<String> = symbols.iter().map(|e| self.labels[e].clone()).collect();
+        guards::finiteness_check(&reads, &labels)
+    }
+
+    fn function(&self, spec: &FunctionSpec, tail: impl FnOnce(&mut Body) -> TokenStream) -> TokenStream {
+        let mut body = Body::new(&self.eq.graph, &self.sources, &spec.roots, &self.names, &self.guards, self.pairing);
+        let check = self.finiteness_check(&spec.roots);
+        let tail = tail(&mut body);
+        let lets = &body.tokens;
+        let signature = &spec.signature;
+        let doc = spec.doc;
+        quote! {
+            #[doc = #doc]
+            pub #signature {
+                #check
+                #lets
+                #tail
+            }
+        }
+    }
+}
+
+fn named(names: &mut HashMap<Expr, Ident>, graph: &Graph, e: Expr, name: Ident) {
+    if graph.as_const(e).is_none() && graph.as_symbol(e).is_none() {
+        names.entry(e).or_insert(name);
+    }
+}
+
+/// Generates the module text for `rig`, computing `pairing`'s pairs two at a time; `source`
+/// names the geometry file in the header.
+pub fn emit(rig: &Rig, eq: &Equations, pairing: &Pairing, source: &str) -> String {
+    let graph = &eq.graph;
+    let mut names = HashMap::new();
+    for (i, c) in eq.chains.iter().enumerate() {
+        let n = i + 1;
+        named(&mut names, graph, c.discriminant, format_ident!("discriminant_{n}"));
+        named(&mut names, graph, c.root, format_ident!("root_{n}"));
+        named(&mut names, graph, c.s, format_ident!("s_{n}"));
+        named(&mut names, graph, c.s_dot, format_ident!("s_dot_{n}"));
+        named(&mut names, graph, c.s_ddot, format_ident!("s_ddot_{n}"));
+        for (j, &e) in c.jacobian_row.iter().enumerate() {
+            named(&mut names, graph, e, format_ident!("jacobian_{n}_{}", j + 1));
+        }
+    }
+    let chain_values = |pick: fn(&crate::lagrange::ChainEquations) -> Expr| -> Vec<(u8, Expr)> {
+        eq.chains.iter().enumerate().map(|(i, c)| ((i + 1) as u8, pick(c))).collect()
+    };
+    let guards = vec![
+        Guard { values: chain_values(|c| c.discriminant), kind: GuardKind::Reach },
+        Guard { values: chain_values(|c| c.root), kind: GuardKind::Transversal { epsilon: 1e-9 * rig.strut.length } },
+    ];
+    for (j, &e) in eq.generalized_force.iter().enumerate() {
+        named(&mut names, graph, e, format_ident!("generalized_force_{}", j + 1));
+    }
+    let (sources, labels) = input_sources(eq);
+    let emitter = Emitter { eq, sources, labels, names, guards, pairing };
+
+    let s: Vec<Expr> = eq.chains.iter().map(|c| c.s).collect();
+    let s_dot: Vec<Expr> = eq.chains.iter().map(|c| c.s_dot).collect();
+    let s_ddot: Vec<Expr> = eq.chains.iter().map(|c| c.s_ddot).collect();
+    let jacobian: Vec<Expr> = eq.chains.iter().flat_map(|c| c.jacobian_row).collect();
+    let jacobian_tokens = |body: &mut Body| {
+        let rows = jacobian.chunks(6).map(|row| body.array(row));
+        quote!([#(#rows),*])
+    };
+
+    let positions = emitter.function(
+        &FunctionSpec {
+            signature: quote!(fn slider_positions(q: &[f64; 6]) -> Result<[f64; 6], PoseError>),
+            doc: " Slider positions s (m) at pose q.",
+            roots: s.clone(),
+        },
+        |body| {
+            let s = body.array(&s);
+            quote!(Ok(#s))
+        },
+    );
+    let jacobian_fn = emitter.function(
+        &FunctionSpec {
+            signature: quote!(fn jacobian(q: &[f64; 6]) -> Result<[[f64; 6]; 6], PoseError>),
+            doc: " The Jacobian J = ∂s/∂q at pose q (ṡ = J·q̇).",
+            roots: jacobian.clone(),
+        },
+        |body| {
+            let j = jacobian_tokens(body);
+            quote!(Ok(#j))
+        },
+    );
+    let motion_roots: Vec<Expr> = s.iter().chain(&s_dot).chain(&s_ddot).copied().collect();
+    let motion = emitter.function(
+        &FunctionSpec {
+            signature: quote!(fn slider_motion(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6]) -> Result<SliderMotion, PoseError>),
+            doc: " Slider positions, velocities and accelerations.",
+            roots: motion_roots.clone(),
+        },
+        |body| {
+            let (a, b, c) = (body.array(&s), body.array(&s_dot), body.array(&s_ddot));
+            quote!(Ok(SliderMotion { s: #a, s_dot: #b, s_ddot: #c }))
+        },
+    );
+    let mut all_roots = motion_roots;
+    all_roots.extend(&jacobian);
+    all_roots.extend(eq.generalized_force);
+    let evaluate = emitter.function(
+        &FunctionSpec {
+            signature: quote!(fn evaluate(
+                q: &[f64; 6],
+                q_dot: &[f64; 6],
+                q_ddot: &[f64; 6],
+                load: &[f64; 6],
+                platform: &[f64; 10],
+            ) -> Result<Solution, PoseError>),
+            doc: " Slider motion, the Jacobian and the slider driving forces F from the Lagrange equations: Jᵀ·F = d/dt(∂L/∂q̇) − ∂L/∂q − Q_load. `load` is (Fx, Fy, Fz, Mx, My, Mz) at O0 in platform axes; `platform` the inertial values in `PlatformInertia::values` order.",
+            roots: all_roots,
+        },
+        |body| {
+            let (a, b, c) = (body.array(&s), body.array(&s_dot), body.array(&s_ddot));
+            let j = jacobian_tokens(body);
+            let q = body.array(&eq.generalized_force);
+            quote! {
+                let jacobian = #j;
+                let Some(forces) = solve_transposed(&jacobian, &#q) else {
+                    return Err(PoseError::SingularJacobian);
+                };
+                Ok(Solution { s: #a, s_dot: #b, s_ddot: #c, jacobian, forces })
+            }
+        },
+    );
+
+    let constants = constants(rig);
+    let file = quote! {
+        #constants
+        #positions
+        #jacobian_fn
+        #motion
+        #evaluate
+    };
+    let syntax: syn::File = syn::parse2(file).expect("the emitted tokens are a Rust file");
+    let header = format!(
+        "// Generated by psu6-codegen {} from {source} (rig `{}`). Do not edit: change the geometry file and rebuild.\n",
+        env!("CARGO_PKG_VERSION"),
+        rig.name
+    );
+    header + &prettyplease::unparse(&syntax)
+}
+
+/// What identifies the rig, and its platform's values as a default.
+fn constants(rig: &Rig) -> TokenStream {
+    let name = &rig.name;
+    let fingerprint = Literal::u128_unsuffixed(psu6_model::fingerprint(rig));
+    let platform = rig.platform.values().map(literal);
+    quote! {
+        /// The rig's name in its geometry file.
+        pub const RIG_NAME: &str = #name;
+        /// Fingerprint of the rig's numbers and the generator version (`psu6_model::fingerprint`).
+        pub const FINGERPRINT: u128 = #fingerprint;
+        /// The platform's inertial values in the geometry file, in `PlatformInertia::values` order.
+        pub const PLATFORM_DEFAULT: [f64; 10] = [#(#platform),*];
+    }
+}

@@ -1,0 +1,66 @@
+//! The FMU's variables: the rigid model's signals as FMI sees them. A signal's index in
+//! `psu6_model::signals::rigid::TABLE` is its value reference (and its place in ModelVariables).
+
+use psu6_model::signals::rigid::{self, TABLE};
+use psu6_model::signals::{Key, Role};
+pub use psu6_model::signals::{Kind, Quantity, Unit, DEGREES_PER_RADIAN};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Independent,
+    Input,
+    Output,
+    /// Settable before initialization (variability fixed).
+    Parameter,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variable {
+    pub name: String,
+    pub value_reference: u32,
+    pub causality: Causality,
+    pub kind: Kind,
+    pub quantity: Quantity,
+    pub description: String,
+    /// For outputs: the groups they depend on.
+    pub depends_on: &'static [Key],
+}
+
+/// The ten platform parameters' value references start here.
+pub const FIRST_PARAMETER: u32 = rigid::PLATFORM_PARAMETERS.start as u32;
+
+/// Every variable, in value-reference order (which is also modelDescription order).
+pub fn table() -> Vec<Variable> {
+    TABLE
+        .signals()
+        .into_iter()
+        .map(|s| Variable {
+            value_reference: s.index as u32,
+            causality: match s.role {
+                Role::Time => Causality::Independent,
+                Role::Input => Causality::Input,
+                Role::Output => Causality::Output,
+                Role::Parameter => Causality::Parameter,
+            },
+            name: s.name,
+            kind: s.kind,
+            quantity: s.quantity,
+            description: s.description,
+            depends_on: s.depends_on,
+        })
+        .collect()
+}
+
+/// Value references of what an output depends on: its inputs (in `Outputs`), and with
+/// `at_initialization` its parameters too (in `InitialUnknowns`).
+pub fn dependencies(v: &Variable, at_initialization: bool) -> Vec<u32> {
+    let counted = |key: &&Key| match TABLE.locate(TABLE.range(**key).start).map(|(group, _)| group.role) {
+        Some(Role::Input) => true,
+        Some(Role::Parameter) => at_initialization,
+        _ => false,
+    };
+    let mut refs: Vec<u32> =
+        v.depends_on.iter().filter(counted).flat_map(|&key| TABLE.range(key)).map(|i| i as u32).collect();
+    refs.sort_unstable();
+    refs
+}

@@ -1,0 +1,569 @@
+//! The signals of a model, one table per model: what each value is called (users script, plot
+//! and read CSV files by these names), what it is, its unit and its place.
+//!
+//! A table is a list of groups (the pose, one value per chain, a single value); a signal's
+//! index is its place in the expanded table, counted from 0. The generated code, the FMU (as
+//! value references), the modelDescription, the CSV files and the tests all read the order and
+//! the names from here, so a new model is a new table.
+
+use std::ops::Range;
+
+/// What a signal is to its model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// The independent variable.
+    Time,
+    Input,
+    Output,
+    /// Fixed for a run; settable before it starts.
+    Parameter,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Real,
+    Boolean,
+}
+
+/// The physical quantity of a signal, which fixes its SI unit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quantity {
+    Time,
+    Length,
+    Velocity,
+    Acceleration,
+    Angle,
+    AngularVelocity,
+    AngularAcceleration,
+    Force,
+    Torque,
+    Mass,
+    Inertia,
+    Dimensionless,
+}
+
+/// An SI unit: its name, base-unit exponents (kg, m, s, rad) and an optional degree-based
+/// display unit (factor 180/π).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Unit {
+    pub name: &'static str,
+    pub kg: i32,
+    pub m: i32,
+    pub s: i32,
+    pub rad: i32,
+    pub display: Option<&'static str>,
+}
+
+/// Degrees per radian, for the `deg` display units.
+pub const DEGREES_PER_RADIAN: f64 = 180.0 / std::f64::consts::PI;
+
+impl Quantity {
+    /// Every quantity that has a unit.
+    pub const WITH_UNITS: [Quantity; 11] = [
+        Quantity::Time,
+        Quantity::Length,
+        Quantity::Velocity,
+        Quantity::Acceleration,
+        Quantity::Angle,
+        Quantity::AngularVelocity,
+        Quantity::AngularAcceleration,
+        Quantity::Force,
+        Quantity::Torque,
+        Quantity::Mass,
+        Quantity::Inertia,
+    ];
+
+    /// The quantity's name (`AngularVelocity`), None for a pure number.
+    pub fn name(self) -> Option<&'static str> {
+        self.unit().map(|_| match self {
+            Quantity::Time => "Time",
+            Quantity::Length => "Length",
+            Quantity::Velocity => "Velocity",
+            Quantity::Acceleration => "Acceleration",
+            Quantity::Angle => "Angle",
+            Quantity::AngularVelocity => "AngularVelocity",
+            Quantity::AngularAcceleration => "AngularAcceleration",
+            Quantity::Force => "Force",
+            Quantity::Torque => "Torque",
+            Quantity::Mass => "Mass",
+            Quantity::Inertia => "Inertia",
+            Quantity::Dimensionless => unreachable!("has no unit"),
+        })
+    }
+
+    pub fn unit(self) -> Option<Unit> {
+        let unit = |name, kg, m, s, rad, display| Unit { name, kg, m, s, rad, display };
+        Some(match self {
+            Quantity::Time => unit("s", 0, 0, 1, 0, None),
+            Quantity::Length => unit("m", 0, 1, 0, 0, None),
+            Quantity::Velocity => unit("m/s", 0, 1, -1, 0, None),
+            Quantity::Acceleration => unit("m/s2", 0, 1, -2, 0, None),
+            Quantity::Angle => unit("rad", 0, 0, 0, 1, Some("deg")),
+            Quantity::AngularVelocity => unit("rad/s", 0, 0, -1, 1, Some("deg/s")),
+            Quantity::AngularAcceleration => unit("rad/s2", 0, 0, -2, 1, Some("deg/s2")),
+            Quantity::Force => unit("N", 1, 1, -2, 0, None),
+            Quantity::Torque => unit("N.m", 1, 2, -2, 0, None),
+            Quantity::Mass => unit("kg", 1, 0, 0, 0, None),
+            Quantity::Inertia => unit("kg.m2", 1, 2, 0, 0, None),
+            Quantity::Dimensionless => return None,
+        })
+    }
+
+    /// The rotational counterpart of a translational quantity (for the pose's angles and the
+    /// load's moments).
+    const fn rotational(self) -> Quantity {
+        match self {
+            Quantity::Length => Quantity::Angle,
+            Quantity::Velocity => Quantity::AngularVelocity,
+            Quantity::Acceleration => Quantity::AngularAcceleration,
+            Quantity::Force => Quantity::Torque,
+            other => other,
+        }
+    }
+}
+
+/// The groups of every model's table, by what they hold.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Key {
+    Time,
+    Pose,
+    PoseRate,
+    PoseAcceleration,
+    Load,
+    SliderPosition,
+    SliderVelocity,
+    SliderAcceleration,
+    SliderForce,
+    JacobianCondition,
+    Reachable,
+    Platform,
+}
+
+/// Who the members of a group are.
+#[derive(Clone, Copy, Debug)]
+pub enum Members {
+    One(&'static str),
+    /// One per pose coordinate: x, y, z, roll, pitch, yaw with `suffix` (`pitch_dot`);
+    /// translations have the group's quantity, rotations its rotational counterpart.
+    Pose {
+        suffix: &'static str,
+    },
+    /// Three forces then three moments, named `{prefix}{Fx,Fy,Fz,Mx,My,Mz}`.
+    Wrench {
+        prefix: &'static str,
+    },
+    /// One per chain, 1-based: `{prefix}{i}{suffix}` (`L3_dot`).
+    Chains {
+        prefix: &'static str,
+        suffix: &'static str,
+    },
+    /// Each with its own name, quantity and description.
+    Listed(&'static [(&'static str, Quantity, &'static str)]),
+}
+
+impl Members {
+    pub const fn len(&self) -> usize {
+        match self {
+            Members::One(_) => 1,
+            Members::Pose { .. } | Members::Wrench { .. } | Members::Chains { .. } => 6,
+            Members::Listed(list) => list.len(),
+        }
+    }
+
+    pub const fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// A run of signals that belong together.
+#[derive(Clone, Copy, Debug)]
+pub struct Group {
+    pub key: Key,
+    pub members: Members,
+    pub role: Role,
+    pub kind: Kind,
+    pub quantity: Quantity,
+    /// `{}` stands for the member: the pose axis's meaning or the chain number.
+    pub description: &'static str,
+    /// Outputs: the groups whose values they depend on (inputs, and parameters at initialization).
+    pub depends_on: &'static [Key],
+}
+
+/// The pose coordinates: name and meaning.
+pub const POSE_AXES: [(&str, &str); 6] = [
+    ("x", "O0 displacement along Xb from home"),
+    ("y", "O0 displacement along Yb from home"),
+    ("z", "O0 displacement along Zb from home"),
+    ("roll", "rotation about Xb (first)"),
+    ("pitch", "rotation about Yb (second)"),
+    ("yaw", "rotation about Zb (third)"),
+];
+
+const WRENCH_AXES: [(&str, &str); 6] = [
+    ("Fx", "force at O0, platform x axis"),
+    ("Fy", "force at O0, platform y axis"),
+    ("Fz", "force at O0, platform z axis"),
+    ("Mx", "moment about O0, platform x axis"),
+    ("My", "moment about O0, platform y axis"),
+    ("Mz", "moment about O0, platform z axis"),
+];
+
+/// One signal of an expanded table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Signal {
+    pub index: usize,
+    pub name: String,
+    pub key: Key,
+    /// Place within its group, from 0.
+    pub member: usize,
+    pub role: Role,
+    pub kind: Kind,
+    pub quantity: Quantity,
+    pub description: String,
+    pub depends_on: &'static [Key],
+}
+
+/// A model's table.
+#[derive(Clone, Copy, Debug)]
+pub struct Table(pub &'static [Group]);
+
+impl Table {
+    /// The indices of group `key`. Panics (at compile time in a `const`) if the table has none.
+    pub const fn range(&self, key: Key) -> Range<usize> {
+        let mut start = 0;
+        let mut g = 0;
+        while g < self.0.len() {
+            let group = &self.0[g];
+            if group.key as u8 == key as u8 {
+                return start..start + group.members.len();
+            }
+            start += group.members.len();
+            g += 1;
+        }
+        panic!("the table has no such group")
+    }
+
+    /// The index of a single-member group.
+    pub const fn index(&self, key: Key) -> usize {
+        let range = self.range(key);
+        assert!(range.end == range.start + 1, "the group has several members");
+        range.start
+    }
+
+    pub const fn len(&self) -> usize {
+        let (mut total, mut g) = (0, 0);
+        while g < self.0.len() {
+            total += self.0[g].members.len();
+            g += 1;
+        }
+        total
+    }
+
+    pub const fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The group of signal `index` and the member's place in it.
+    pub fn locate(&self, index: usize) -> Option<(&'static Group, usize)> {
+        let mut start = 0;
+        for group in self.0 {
+            let len = group.members.len();
+            if index < start + len {
+                return Some((group, index - start));
+            }
+            start += len;
+        }
+        None
+    }
+
+    /// Signal `index`'s name.
+    pub fn name(&self, index: usize) -> Option<String> {
+        self.locate(index).map(|(group, member)| member_name(group, member))
+    }
+
+    /// Every signal, in index order.
+    pub fn signals(&self) -> Vec<Signal> {
+        (0..self.len()).map(|index| self.signal(index).expect("in range")).collect()
+    }
+
+    pub fn signal(&self, index: usize) -> Option<Signal> {
+        let (group, member) = self.locate(index)?;
+        let rotational = member >= 3;
+        let (quantity, meaning) = match group.members {
+            Members::Pose { .. } | Members::Wrench { .. } if rotational => {
+                (group.quantity.rotational(), axis_meaning(group, member))
+            }
+            Members::Pose { .. } | Members::Wrench { .. } => (group.quantity, axis_meaning(group, member)),
+            Members::Chains { .. } => (group.quantity, (member + 1).to_string()),
+            Members::Listed(list) => (list[member].1, list[member].2.to_string()),
+            Members::One(_) => (group.quantity, String::new()),
+        };
+        Some(Signal {
+            index,
+            name: member_name(group, member),
+            key: group.key,
+            member,
+            role: group.role,
+            kind: group.kind,
+            quantity,
+            description: group.description.replace("{}", &meaning),
+            depends_on: group.depends_on,
+        })
+    }
+
+    /// The names of group `key`, in order.
+    pub fn names(&self, key: Key) -> Vec<String> {
+        self.range(key).map(|i| self.name(i).expect("in range")).collect()
+    }
+
+    /// Group `key` out of `values`, an array indexed by signal.
+    pub fn read<const N: usize>(&self, values: &[f64], key: Key) -> [f64; N] {
+        values[self.range(key)].try_into().expect("N is the group's size")
+    }
+
+    /// Writes group `key` into `values`, an array indexed by signal.
+    pub fn write(&self, values: &mut [f64], key: Key, group: &[f64]) {
+        values[self.range(key)].copy_from_slice(group);
+    }
+
+    /// The index of the signal called `name`.
+    pub fn find(&self, name: &str) -> Option<usize> {
+        (0..self.len()).find(|&i| self.name(i).as_deref() == Some(name))
+    }
+
+    /// Indices of every signal with `role`.
+    pub fn with_role(&self, role: Role) -> impl Iterator<Item = usize> + '_ {
+        let mut start = 0;
+        self.0
+            .iter()
+            .map(move |group| {
+                let range = start..start + group.members.len();
+                start = range.end;
+                (group.role, range)
+            })
+            .filter(move |(r, _)| *r == role)
+            .flat_map(|(_, range)| range)
+    }
+}
+
+fn axis_meaning(group: &Group, member: usize) -> String {
+    match group.members {
+        Members::Pose { .. } => POSE_AXES[member].1.to_string(),
+        _ => WRENCH_AXES[member].1.to_string(),
+    }
+}
+
+fn member_name(group: &Group, member: usize) -> String {
+    match group.members {
+        Members::One(name) => name.to_string(),
+        Members::Pose { suffix } => format!("{}{suffix}", POSE_AXES[member].0),
+        Members::Wrench { prefix } => format!("{prefix}{}", WRENCH_AXES[member].0),
+        Members::Chains { prefix, suffix } => format!("{prefix}{}{suffix}", member + 1),
+        Members::Listed(list) => list[member].0.to_string(),
+    }
+}
+
+/// The rigid model: inputs the platform's pose, rates, accelerations and the load; outputs the
+/// slider motion and driving forces; parameters the platform's inertial values.
+pub mod rigid {
+    use super::{Group, Key, Kind, Members, Quantity, Role, Table};
+
+    const MOTION: &[Key] = &[Key::Pose, Key::PoseRate, Key::PoseAcceleration];
+    const EVERYTHING: &[Key] = &[Key::Pose, Key::PoseRate, Key::PoseAcceleration, Key::Load, Key::Platform];
+
+    /// In [`crate::PlatformInertia::values`] order.
+    pub const PLATFORM: &[(&str, Quantity, &str)] = &[
+        ("platform_mass", Quantity::Mass, "mass of platform + aircraft model"),
+        ("platform_com_x", Quantity::Length, "CoM from O0, platform x axis"),
+        ("platform_com_y", Quantity::Length, "CoM from O0, platform y axis"),
+        ("platform_com_z", Quantity::Length, "CoM from O0, platform z axis"),
+        ("platform_Ixx", Quantity::Inertia, "inertia about the CoM, platform axes"),
+        ("platform_Iyy", Quantity::Inertia, "inertia about the CoM, platform axes"),
+        ("platform_Izz", Quantity::Inertia, "inertia about the CoM, platform axes"),
+        ("platform_Ixy", Quantity::Inertia, "product of inertia about the CoM, platform axes"),
+        ("platform_Ixz", Quantity::Inertia, "product of inertia about the CoM, platform axes"),
+        ("platform_Iyz", Quantity::Inertia, "product of inertia about the CoM, platform axes"),
+    ];
+
+    const fn group(
+        key: Key,
+        members: Members,
+        role: Role,
+        quantity: Quantity,
+        description: &'static str,
+        depends_on: &'static [Key],
+    ) -> Group {
+        Group { key, members, role, kind: Kind::Real, quantity, description, depends_on }
+    }
+
+    pub const TABLE: Table = Table(&[
+        group(Key::Time, Members::One("time"), Role::Time, Quantity::Time, "simulation time", &[]),
+        group(Key::Pose, Members::Pose { suffix: "" }, Role::Input, Quantity::Length, "pose: {}", &[]),
+        group(Key::PoseRate, Members::Pose { suffix: "_dot" }, Role::Input, Quantity::Velocity, "rate of {}", &[]),
+        group(
+            Key::PoseAcceleration,
+            Members::Pose { suffix: "_ddot" },
+            Role::Input,
+            Quantity::Acceleration,
+            "acceleration of {}",
+            &[],
+        ),
+        group(
+            Key::Load,
+            Members::Wrench { prefix: "load_" },
+            Role::Input,
+            Quantity::Force,
+            "aerodynamic load on the model: {}",
+            &[],
+        ),
+        group(
+            Key::SliderPosition,
+            Members::Chains { prefix: "L", suffix: "" },
+            Role::Output,
+            Quantity::Length,
+            "slider {} position along its rail",
+            &[Key::Pose],
+        ),
+        group(
+            Key::SliderVelocity,
+            Members::Chains { prefix: "L", suffix: "_dot" },
+            Role::Output,
+            Quantity::Velocity,
+            "slider {} velocity",
+            &[Key::Pose, Key::PoseRate],
+        ),
+        group(
+            Key::SliderAcceleration,
+            Members::Chains { prefix: "L", suffix: "_ddot" },
+            Role::Output,
+            Quantity::Acceleration,
+            "slider {} acceleration",
+            MOTION,
+        ),
+        group(
+            Key::SliderForce,
+            Members::Chains { prefix: "F", suffix: "" },
+            Role::Output,
+            Quantity::Force,
+            "actuator force on slider {} along its rail direction",
+            EVERYTHING,
+        ),
+        group(
+            Key::JacobianCondition,
+            Members::One("jacobian_condition"),
+            Role::Output,
+            Quantity::Dimensionless,
+            "2-norm condition number of the Jacobian J (ṡ = J·q̇)",
+            &[Key::Pose],
+        ),
+        Group {
+            key: Key::Reachable,
+            members: Members::One("reachable"),
+            role: Role::Output,
+            kind: Kind::Boolean,
+            quantity: Quantity::Dimensionless,
+            description:
+                "false when the inputs have no valid solution; the Real outputs then hold their last valid values",
+            depends_on: EVERYTHING,
+        },
+        group(Key::Platform, Members::Listed(PLATFORM), Role::Parameter, Quantity::Mass, "{}", &[]),
+    ]);
+
+    pub const TIME: usize = TABLE.index(Key::Time);
+    pub const POSE: usize = TABLE.range(Key::Pose).start;
+    pub const INPUTS: std::ops::Range<usize> = TABLE.range(Key::Pose).start..TABLE.range(Key::Load).end;
+    pub const SLIDER_POSITIONS: usize = TABLE.range(Key::SliderPosition).start;
+    pub const SLIDER_FORCES: usize = TABLE.range(Key::SliderForce).start;
+    pub const JACOBIAN_CONDITION: usize = TABLE.index(Key::JacobianCondition);
+    pub const REACHABLE: usize = TABLE.index(Key::Reachable);
+    pub const PLATFORM_PARAMETERS: std::ops::Range<usize> = TABLE.range(Key::Platform);
+    pub const SIGNALS: usize = TABLE.len();
+
+    /// The number of inputs.
+    pub const INPUT_COUNT: usize = INPUTS.end - INPUTS.start;
+
+    /// The motion and load that the 24 inputs (in table order) describe.
+    pub fn motion_and_load(inputs: &[f64; INPUT_COUNT]) -> (crate::Motion, crate::Wrench) {
+        let group = |key: Key| -> [f64; 6] {
+            let range = TABLE.range(key);
+            inputs[range.start - INPUTS.start..range.end - INPUTS.start].try_into().expect("six")
+        };
+        let motion = crate::Motion {
+            q: group(Key::Pose).into(),
+            qd: group(Key::PoseRate).into(),
+            qdd: group(Key::PoseAcceleration).into(),
+        };
+        (motion, crate::Wrench::from_values(&group(Key::Load)))
+    }
+
+    /// The 24 inputs (in table order) of a motion and load.
+    pub fn inputs(motion: &crate::Motion, load: &crate::Wrench) -> [f64; INPUT_COUNT] {
+        let mut inputs = [0.0; INPUT_COUNT];
+        let groups = [
+            (Key::Pose, motion.q.into()),
+            (Key::PoseRate, motion.qd.into()),
+            (Key::PoseAcceleration, motion.qdd.into()),
+            (Key::Load, load.values()),
+        ];
+        for (key, values) in groups {
+            let range = TABLE.range(key);
+            let values: [f64; 6] = values;
+            inputs[range.start - INPUTS.start..range.end - INPUTS.start].copy_from_slice(&values);
+        }
+        inputs
+    }
+
+    /// What a motion CSV holds, in order: time, the motion inputs, the slider outputs.
+    pub const CSV_GROUPS: [Key; 8] = [
+        Key::Time,
+        Key::Pose,
+        Key::PoseRate,
+        Key::PoseAcceleration,
+        Key::SliderPosition,
+        Key::SliderVelocity,
+        Key::SliderAcceleration,
+        Key::SliderForce,
+    ];
+
+    /// The column names of [`CSV_GROUPS`].
+    pub fn csv_columns() -> Vec<String> {
+        CSV_GROUPS.iter().flat_map(|&key| TABLE.names(key)).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_rigid_table_has_the_fmus_names_in_order() {
+        let t = rigid::TABLE;
+        let names: Vec<String> = t.signals().into_iter().map(|s| s.name).collect();
+        assert_eq!(names.len(), 61);
+        assert_eq!(&names[..8], ["time", "x", "y", "z", "roll", "pitch", "yaw", "x_dot"]);
+        assert_eq!(names[19], "load_Fx");
+        assert_eq!(names[24], "load_Mz");
+        assert_eq!(names[rigid::SLIDER_POSITIONS], "L1");
+        assert_eq!(names[31], "L1_dot");
+        assert_eq!(names[rigid::SLIDER_FORCES + 5], "F6");
+        assert_eq!(names[rigid::REACHABLE], "reachable");
+        assert_eq!(names[60], "platform_Iyz");
+        assert_eq!(t.find("pitch_ddot"), Some(17));
+        assert_eq!(t.name(61), None);
+    }
+
+    #[test]
+    fn quantities_and_descriptions_follow_the_member() {
+        let t = rigid::TABLE;
+        let pitch_rate = t.signal(t.find("pitch_dot").unwrap()).unwrap();
+        assert_eq!(pitch_rate.quantity, Quantity::AngularVelocity);
+        assert_eq!(pitch_rate.description, "rate of rotation about Yb (second)");
+        let moment = t.signal(t.find("load_My").unwrap()).unwrap();
+        assert_eq!(moment.quantity, Quantity::Torque);
+        assert_eq!(t.signal(t.find("L3_dot").unwrap()).unwrap().description, "slider 3 velocity");
+        assert_eq!(t.signal(t.find("platform_Ixy").unwrap()).unwrap().quantity, Quantity::Inertia);
+        assert_eq!(t.signal(rigid::REACHABLE).unwrap().kind, Kind::Boolean);
+        let inputs: Vec<usize> = t.with_role(Role::Input).collect();
+        assert_eq!(inputs, rigid::INPUTS.collect::<Vec<_>>());
+    }
+}
