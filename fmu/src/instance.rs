@@ -36,7 +36,7 @@ pub mod state {
     }
 }
 
-/// The status codes of both versions (FMI 2 adds Pending, never returned here).
+/// The status codes this FMU returns, the same in both versions (it never returns Fatal, nor FMI 2's Pending).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 #[repr(i32)]
 pub enum Status {
@@ -44,7 +44,6 @@ pub enum Status {
     Warning = 1,
     Discard = 2,
     Error = 3,
-    Fatal = 4,
 }
 
 impl Status {
@@ -52,7 +51,7 @@ impl Status {
         match self {
             Status::Ok | Status::Discard => "logEvents",
             Status::Warning => "logStatusWarning",
-            Status::Error | Status::Fatal => "logStatusError",
+            Status::Error => "logStatusError",
         }
     }
 }

@@ -1,10 +1,10 @@
-//! psu6-fmu: the rig as an FMU. One model core ([`model`]) over the generated Lagrange code,
-//! shared by thin FMI 2.0 ([`fmi2`]: co-simulation and model exchange) and FMI 3.0 ([`fmi3`]:
+//! psu6-fmu: the rig as an FMU. One model core (`model`) over the generated Lagrange code,
+//! shared by thin FMI 2.0 (`fmi2`: co-simulation and model exchange) and FMI 3.0 (`fmi3`:
 //! co-simulation) shims. Values are addressed by the model's signal table
 //! (`psu6_model::signals`); the modelDescription is written by `psu6-fmu-package`.
 
 pub mod facts;
-pub mod fmi2;
-pub mod fmi3;
-pub mod instance;
-pub mod model;
+mod fmi2;
+mod fmi3;
+mod instance;
+mod model;
