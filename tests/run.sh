@@ -5,22 +5,35 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # libclang: the `fmi` importer crate (the FMU's importer tests and the CLI's `importer` feature)
-# generates its bindings with bindgen.
-if ! ldconfig -p | grep -q 'libclang[-.0-9]*\.so'; then
+# generates its bindings with bindgen. debootstrap: an old Linux to load the FMUs in.
+missing=()
+ldconfig -p | grep -q 'libclang[-.0-9]*\.so' || missing+=(libclang-dev)
+command -v debootstrap >/dev/null || missing+=(debootstrap)
+if [ ${#missing[@]} -gt 0 ]; then
     apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libclang-dev
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"
 fi
 
-# Python: fmpy and friends, pinned, in a project venv.
-if [ ! -x .venv/bin/python ] || ! .venv/bin/python -m pip freeze | grep -qx 'FMPy==0.3.32'; then
-    python3 -m venv .venv
-    .venv/bin/python -m pip install -q --disable-pip-version-check -r tests/requirements.txt
+# Debian 11 (glibc 2.31) as a root filesystem, made once (tests/test_old_glibc.py).
+OLD_ROOT="$PWD/target/old-root/bullseye"
+if [ ! -x "$OLD_ROOT/usr/bin/ldd" ]; then
+    rm -rf "$OLD_ROOT.partial"
+    debootstrap --variant=minbase bullseye "$OLD_ROOT.partial" >/dev/null
+    mkdir -p "$(dirname "$OLD_ROOT")" && mv "$OLD_ROOT.partial" "$OLD_ROOT"
 fi
+export PSU6_OLD_ROOT="$OLD_ROOT"
+
+# Python: fmpy and friends, and zig with cargo-zigbuild (portable FMU binaries), pinned, in a
+# project venv.
+[ -x .venv/bin/python ] || python3 -m venv .venv
+.venv/bin/python -m pip install -q --disable-pip-version-check -r tests/requirements.txt
 
 # The FMUs of the default rig (target/fmu), used by the fmpy tests and the importer tests.
 cargo run --release --locked --bin psu6 -- fmu --geometry model/geometry/wind_tunnel.toml --out target/fmu
 
-# Rust: model, generator, generated code against the numeric reference, FMU core, importer, CLI.
+# Rust: model, generator, generated code against the numeric reference, FMU core, importer, CLI
+# (the tests that need the built FMUs fail here instead of skipping).
+export PSU6_REQUIRE_FMUS=1
 cargo test --workspace --release --locked --all-features
 
 # Regeneration for another geometry, end to end: its FMUs (checked by the fmpy tests below), and

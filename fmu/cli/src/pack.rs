@@ -52,11 +52,12 @@ pub fn find_workspace(given: Option<&Path>) -> Result<PathBuf, String> {
     })
 }
 
-/// Paths of the two FMUs written.
+/// Paths of the two FMUs written, and what they need to load.
 #[derive(Debug, Clone)]
 pub struct Fmus {
     pub fmi2: PathBuf,
     pub fmi3: PathBuf,
+    pub requirement: String,
 }
 
 /// Everything that describes the rig to an importer.
@@ -114,7 +115,14 @@ pub fn geometry_rows(rig: &Rig) -> Vec<(String, String)> {
 pub fn cargo_build(workspace: &Path, geometry: &Path) -> Command {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut command = Command::new(cargo);
-    command.current_dir(workspace).args(["build", "--release"]);
+    command.args(["build", "--release"]);
+    for_rig(&mut command, workspace, geometry);
+    command
+}
+
+/// Runs `command` in `workspace` for the rig of `geometry`.
+fn for_rig(command: &mut Command, workspace: &Path, geometry: &Path) {
+    command.current_dir(workspace);
     // The default rig needs no variable: leaving it unset keeps cargo from rebuilding the
     // generated crate each time this and a plain `cargo build` alternate.
     let default = workspace.join(psu6_model::geometry::DEFAULT_GEOMETRY_PATH);
@@ -123,12 +131,109 @@ pub fn cargo_build(workspace: &Path, geometry: &Path) -> Command {
     } else {
         command.env("PSU6_GEOMETRY", geometry);
     }
-    command
+}
+
+/// The platform the FMU binaries are for (the only one built here).
+const TARGET: &str = "x86_64-unknown-linux-gnu";
+/// The oldest glibc the portable binaries load on (manylinux2014: RHEL 7, Ubuntu 14.04 and later).
+pub const PORTABLE_GLIBC: &str = "2.17";
+
+/// How the FMU library is linked.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Linker {
+    /// cargo-zigbuild and zig, against glibc [`PORTABLE_GLIBC`]: loads on old Linux too.
+    Zig { zigbuild: PathBuf },
+    /// The machine's own linker and glibc.
+    Native,
+}
+
+impl Linker {
+    /// cargo-zigbuild from the workspace's `.venv` or PATH, if zig is there too (on PATH, or
+    /// the `ziglang` package beside it); else [`Linker::Native`].
+    pub fn find(workspace: &Path) -> Linker {
+        let path = std::env::var_os("PATH").unwrap_or_default();
+        let folders = std::iter::once(workspace.join(".venv/bin")).chain(std::env::split_paths(&path));
+        let zig_on_path = std::env::split_paths(&path).any(|dir| dir.join("zig").is_file());
+        for folder in folders {
+            let zigbuild = folder.join("cargo-zigbuild");
+            if zigbuild.is_file() && (zig_on_path || has_ziglang(&folder)) {
+                return Linker::Zig { zigbuild };
+            }
+        }
+        Linker::Native
+    }
+
+    /// `cargo build --release` for the FMU's target, through this linker.
+    fn command(&self) -> Command {
+        match self {
+            Linker::Zig { zigbuild } => {
+                let mut command = Command::new(zigbuild);
+                // zig may come from the `ziglang` package of the Python beside cargo-zigbuild.
+                let folder = zigbuild.parent().expect("a file in a folder");
+                let path = std::env::var_os("PATH").unwrap_or_default();
+                let paths = std::iter::once(folder.to_path_buf()).chain(std::env::split_paths(&path));
+                command.env("PATH", std::env::join_paths(paths).expect("PATH entries"));
+                command.args(["zigbuild", "--release", "--target", &format!("{TARGET}.{PORTABLE_GLIBC}")]);
+                command
+            }
+            Linker::Native => {
+                let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+                let mut command = Command::new(cargo);
+                command.args(["build", "--release", "--target", TARGET]);
+                command
+            }
+        }
+    }
+
+    /// What the built FMUs need of the machine that loads them.
+    pub fn requirement(&self) -> String {
+        match self {
+            Linker::Zig { .. } => format!("glibc {PORTABLE_GLIBC} or later"),
+            Linker::Native => {
+                let glibc = Command::new("getconf")
+                    .arg("GNU_LIBC_VERSION")
+                    .output()
+                    .ok()
+                    .and_then(|o| String::from_utf8(o.stdout).ok())
+                    .map_or_else(|| "this machine's glibc".to_string(), |v| v.trim().to_string());
+                format!(
+                    "up to {glibc}, this machine's: they may not load on older Linux. For FMUs that load on glibc \
+                     {PORTABLE_GLIBC} and later, install zig and cargo-zigbuild (`pip install ziglang cargo-zigbuild`, \
+                     or `bash tests/run.sh`, which puts them in .venv) and run psu6 fmu again"
+                )
+            }
+        }
+    }
+}
+
+/// Whether the virtual environment whose `bin` is `folder` has the `ziglang` package.
+fn has_ziglang(folder: &Path) -> bool {
+    let lib = folder.with_file_name("lib");
+    std::fs::read_dir(lib)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .any(|python| python.path().join("site-packages/ziglang").is_dir())
+}
+
+/// Flags that keep the build's own folders out of the binary, so that the same geometry gives
+/// the same FMU from any checkout (no `trim-paths` on stable cargo yet).
+fn remapped_paths(workspace: &Path) -> String {
+    let cargo_home = std::env::var_os("CARGO_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|home| Path::new(&home).join(".cargo")));
+    let mut flags = vec!["--remap-path-prefix".to_string(), format!("{}=psu6", workspace.display())];
+    if let Some(home) = cargo_home {
+        flags.extend(["--remap-path-prefix".to_string(), format!("{}=cargo", home.display())]);
+    }
+    flags.join("\u{1f}")
 }
 
 /// Builds the library for `geometry` (canonical) with cargo (progress on stderr) and returns its path.
-pub fn build_library(workspace: &Path, geometry: &Path) -> Result<PathBuf, PackError> {
-    let mut command = cargo_build(workspace, geometry);
+pub fn build_library(workspace: &Path, geometry: &Path, linker: &Linker) -> Result<PathBuf, PackError> {
+    let mut command = linker.command();
+    for_rig(&mut command, workspace, geometry);
+    command.env("CARGO_ENCODED_RUSTFLAGS", remapped_paths(workspace));
     command.args(["-p", "psu6-fmu", "--lib", "--message-format=json-render-diagnostics"]);
     let mut child = command
         .stdout(Stdio::piped())
@@ -168,13 +273,18 @@ fn write_fmu(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), PackError
 pub fn build_fmus(workspace: &Path, geometry: &Path, out: &Path) -> Result<Fmus, PackError> {
     let rig = Rig::from_file(geometry).map_err(PackError::Geometry)?;
     let geometry = geometry.canonicalize().map_err(|e| PackError::Io(geometry.to_path_buf(), e))?;
-    let library = build_library(workspace, &geometry)?;
+    let linker = Linker::find(workspace);
+    let library = build_library(workspace, &geometry, &linker)?;
     let binary = std::fs::read(&library).map_err(|e| PackError::Io(library.clone(), e))?;
     std::fs::create_dir_all(out).map_err(|e| PackError::Io(out.to_path_buf(), e))?;
     let described = describe(&rig);
     let page = documentation::index_html(&described, &geometry_rows(&rig)).into_bytes();
     let name = &rig.name;
-    let fmus = Fmus { fmi2: out.join(format!("{name}.fmu")), fmi3: out.join(format!("{name}_fmi3.fmu")) };
+    let fmus = Fmus {
+        fmi2: out.join(format!("{name}.fmu")),
+        fmi3: out.join(format!("{name}_fmi3.fmu")),
+        requirement: linker.requirement(),
+    };
     write_fmu(
         &fmus.fmi2,
         &[

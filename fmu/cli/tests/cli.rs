@@ -1,7 +1,8 @@
 //! The `psu6` binary end to end: files, CSV values against the numeric model, native against
-//! FMU, and clear failures. `--via fmu` needs `target/fmu/wind_tunnel.fmu` (tests/run.sh builds it).
+//! FMU, and clear failures. `--via fmu` needs the `importer` feature and
+//! `target/fmu/wind_tunnel.fmu` (tests/run.sh builds it); without them that test skips.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 use psu6::simulate::csv_header;
@@ -11,9 +12,9 @@ fn psu6(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_psu6")).args(args).current_dir(root()).output().expect("psu6 runs")
 }
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
-}
+mod common;
+
+use common::root;
 
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).unwrap();
@@ -72,6 +73,9 @@ fn pitch_csv_has_the_columns_and_the_numeric_models_values() {
 #[test]
 #[cfg(feature = "importer")]
 fn native_and_fmu_paths_agree() {
+    if common::built_fmu("wind_tunnel.fmu").is_none() {
+        return;
+    }
     let (native, fmu) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     for motion in [&["--motion", "pitch"][..], &["--motion", "sine6", "--duration", "0.5"][..]] {
         let (_, a) = simulate(native.path(), motion);

@@ -1,10 +1,12 @@
 //! The packaged FMUs through the `fmi` crate (an importer we do not write), stepped through the
 //! pitch case and checked against the numeric Newton–Euler model.
 //!
-//! Needs `target/fmu/wind_tunnel{,_fmi3}.fmu` (built by `bash tests/run.sh`, or
-//! `cargo run --release --bin psu6 -- fmu`).
+//! Needs the `importer` feature (libclang) and `target/fmu/wind_tunnel{,_fmi3}.fmu` (built by
+//! `bash tests/run.sh`, or `cargo run --release --bin psu6 -- fmu`); without them it skips.
 
-use std::path::PathBuf;
+#![cfg(feature = "importer")]
+
+mod common;
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation as _, Common as _};
@@ -15,12 +17,6 @@ use psu6_model::{motion, Rig, Wrench};
 
 const STEP: f64 = 1e-3;
 const STEPS: usize = 400;
-
-fn fmu(name: &str) -> PathBuf {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/fmu").join(name);
-    assert!(path.exists(), "{} is missing: build the FMUs first (bash tests/run.sh)", path.display());
-    path
-}
 
 /// Value references (signal indices) of groups.
 fn refs(keys: &[Key]) -> Vec<u32> {
@@ -56,7 +52,8 @@ fn assert_close(got: &[f64], want: &[f64], t: f64) {
 #[test]
 fn fmi2_co_simulation_through_the_fmi_crate() {
     let rig = Rig::wind_tunnel();
-    let import: Fmi2Import = fmi::import::from_path(fmu("wind_tunnel.fmu")).unwrap();
+    let Some(fmu) = common::built_fmu("wind_tunnel.fmu") else { return };
+    let import: Fmi2Import = fmi::import::from_path(fmu).unwrap();
     let mut instance = import.instantiate_cs("psu6", false, true).unwrap();
     instance.setup_experiment(None, 0.0, None).unwrap();
     instance.enter_initialization_mode().unwrap();
@@ -76,7 +73,8 @@ fn fmi2_co_simulation_through_the_fmi_crate() {
 #[test]
 fn fmi3_co_simulation_through_the_fmi_crate() {
     let rig = Rig::wind_tunnel();
-    let import: Fmi3Import = fmi::import::from_path(fmu("wind_tunnel_fmi3.fmu")).unwrap();
+    let Some(fmu) = common::built_fmu("wind_tunnel_fmi3.fmu") else { return };
+    let import: Fmi3Import = fmi::import::from_path(fmu).unwrap();
     let mut instance = import.instantiate_cs("psu6", false, true, false, false, &[]).unwrap();
     instance.enter_initialization_mode(None, 0.0, None).unwrap();
     instance.exit_initialization_mode().unwrap();
