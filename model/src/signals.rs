@@ -157,8 +157,8 @@ pub enum Members {
         prefix: &'static str,
         suffix: &'static str,
     },
-    /// Each with its own name, quantity and description.
-    Listed(&'static [(&'static str, Quantity, &'static str)]),
+    /// Each with its own name, quantity, description and smallest physical value.
+    Listed(&'static [Listed]),
 }
 
 impl Members {
@@ -173,6 +173,16 @@ impl Members {
     pub const fn is_empty(&self) -> bool {
         self.len() == 0
     }
+}
+
+/// A member of [`Members::Listed`].
+#[derive(Clone, Copy, Debug)]
+pub struct Listed {
+    pub name: &'static str,
+    pub quantity: Quantity,
+    pub description: &'static str,
+    /// The smallest physical value, where there is one.
+    pub min: Option<f64>,
 }
 
 /// A run of signals that belong together.
@@ -221,6 +231,7 @@ pub struct Signal {
     pub quantity: Quantity,
     pub description: String,
     pub depends_on: &'static [Key],
+    pub min: Option<f64>,
 }
 
 /// A model's table.
@@ -289,13 +300,17 @@ impl Table {
     pub fn signal(&self, index: usize) -> Option<Signal> {
         let (group, member) = self.locate(index)?;
         let rotational = member >= 3;
+        let min = match group.members {
+            Members::Listed(list) => list[member].min,
+            _ => None,
+        };
         let (quantity, meaning) = match group.members {
             Members::Pose { .. } | Members::Wrench { .. } if rotational => {
                 (group.quantity.rotational(), axis_meaning(group, member))
             }
             Members::Pose { .. } | Members::Wrench { .. } => (group.quantity, axis_meaning(group, member)),
             Members::Chains { .. } => (group.quantity, (member + 1).to_string()),
-            Members::Listed(list) => (list[member].1, list[member].2.to_string()),
+            Members::Listed(list) => (list[member].quantity, list[member].description.to_string()),
             Members::One(_) => (group.quantity, String::new()),
         };
         Some(Signal {
@@ -308,6 +323,7 @@ impl Table {
             quantity,
             description: group.description.replace("{}", &meaning),
             depends_on: group.depends_on,
+            min,
         })
     }
 
@@ -359,31 +375,40 @@ fn member_name(group: &Group, member: usize) -> String {
         Members::Pose { suffix } => format!("{}{suffix}", POSE_AXES[member].0),
         Members::Wrench { prefix } => format!("{prefix}{}", WRENCH_AXES[member].0),
         Members::Chains { prefix, suffix } => format!("{prefix}{}{suffix}", member + 1),
-        Members::Listed(list) => list[member].0.to_string(),
+        Members::Listed(list) => list[member].name.to_string(),
     }
 }
 
 /// The rigid model: inputs the platform's pose, rates, accelerations and the load; outputs the
 /// slider motion and driving forces; parameters the platform's inertial values.
 pub mod rigid {
-    use super::{Group, Key, Kind, Members, Quantity, Role, Table};
+    use super::{Group, Key, Kind, Listed, Members, Quantity, Role, Table};
 
     const MOTION: &[Key] = &[Key::Pose, Key::PoseRate, Key::PoseAcceleration];
     const EVERYTHING: &[Key] = &[Key::Pose, Key::PoseRate, Key::PoseAcceleration, Key::Load, Key::Platform];
 
     /// In [`crate::PlatformInertia::values`] order.
-    pub const PLATFORM: &[(&str, Quantity, &str)] = &[
-        ("platform_mass", Quantity::Mass, "mass of platform + aircraft model"),
-        ("platform_com_x", Quantity::Length, "CoM from O0, platform x axis"),
-        ("platform_com_y", Quantity::Length, "CoM from O0, platform y axis"),
-        ("platform_com_z", Quantity::Length, "CoM from O0, platform z axis"),
-        ("platform_Ixx", Quantity::Inertia, "inertia about the CoM, platform axes"),
-        ("platform_Iyy", Quantity::Inertia, "inertia about the CoM, platform axes"),
-        ("platform_Izz", Quantity::Inertia, "inertia about the CoM, platform axes"),
-        ("platform_Ixy", Quantity::Inertia, "product of inertia about the CoM, platform axes"),
-        ("platform_Ixz", Quantity::Inertia, "product of inertia about the CoM, platform axes"),
-        ("platform_Iyz", Quantity::Inertia, "product of inertia about the CoM, platform axes"),
+    pub const PLATFORM: &[Listed] = &[
+        positive("platform_mass", Quantity::Mass, "mass of platform + aircraft model"),
+        real("platform_com_x", Quantity::Length, "CoM from O0, platform x axis"),
+        real("platform_com_y", Quantity::Length, "CoM from O0, platform y axis"),
+        real("platform_com_z", Quantity::Length, "CoM from O0, platform z axis"),
+        positive("platform_Ixx", Quantity::Inertia, "inertia about the CoM, platform axes"),
+        positive("platform_Iyy", Quantity::Inertia, "inertia about the CoM, platform axes"),
+        positive("platform_Izz", Quantity::Inertia, "inertia about the CoM, platform axes"),
+        real("platform_Ixy", Quantity::Inertia, "product of inertia about the CoM, platform axes"),
+        real("platform_Ixz", Quantity::Inertia, "product of inertia about the CoM, platform axes"),
+        real("platform_Iyz", Quantity::Inertia, "product of inertia about the CoM, platform axes"),
     ];
+
+    /// A value that must be positive: 0 is its (exclusive) bound, declared as the minimum.
+    const fn positive(name: &'static str, quantity: Quantity, description: &'static str) -> Listed {
+        Listed { name, quantity, description, min: Some(0.0) }
+    }
+
+    const fn real(name: &'static str, quantity: Quantity, description: &'static str) -> Listed {
+        Listed { name, quantity, description, min: None }
+    }
 
     const fn group(
         key: Key,

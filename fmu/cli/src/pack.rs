@@ -67,10 +67,15 @@ pub fn describe(rig: &Rig) -> description::Rig {
         guid: psu6_fmu_package::facts::guid(psu6_model::fingerprint(rig)),
         parameter_starts: rig.platform.values(),
         description: format!(
-            "6-PSU wind-tunnel manipulator `{}`: slider positions and driving forces from the platform pose, by generated closed-form Lagrange equations",
+            "6-PSU wind-tunnel manipulator {}: slider positions and driving forces from the platform pose, by generated closed-form Lagrange equations",
             rig.name
         ),
         generation_tool: format!("psu6 {}", env!("CARGO_PKG_VERSION")),
+        // Only a time that does not change the bytes of a rebuild (reproducible-builds.org).
+        generation_date_and_time: std::env::var("SOURCE_DATE_EPOCH")
+            .ok()
+            .and_then(|s| s.trim().parse().ok())
+            .map(psu6_fmu_package::description::date_and_time),
     }
 }
 

@@ -18,6 +18,8 @@ pub struct Rig {
     pub parameter_starts: [f64; 10],
     pub description: String,
     pub generation_tool: String,
+    /// xs:dateTime of the build, only where it is reproducible (from SOURCE_DATE_EPOCH).
+    pub generation_date_and_time: Option<String>,
 }
 
 /// Default experiment: 0 to 2 s with 1 ms steps (the paper's pitch case).
@@ -167,8 +169,29 @@ pub fn parse<T: for<'de> Deserialize<'de>>(xml: &str) -> Result<T, String> {
     serde_xml_rs::from_str(xml).map_err(|e| e.to_string())
 }
 
+/// Indented, one element a line: importers report errors by line.
 fn serialize<T: Serialize>(value: &T) -> String {
-    serde_xml_rs::to_string(value).expect("the modelDescription types serialize")
+    let emitter = xml::EmitterConfig::new().perform_indent(true).indent_string("  ");
+    let mut text =
+        serde_xml_rs::SerdeXml::new().emitter(emitter).to_string(value).expect("the modelDescription types serialize");
+    text.push('\n');
+    text
+}
+
+/// `seconds` since 1970 as xs:dateTime in UTC (days to a civil date: H. Hinnant's algorithm).
+pub fn date_and_time(seconds: u64) -> String {
+    let (days, second_of_day) = ((seconds / 86_400) as i64, seconds % 86_400);
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let day_of_era = z - era * 146_097;
+    let year_of_era = (day_of_era - day_of_era / 1460 + day_of_era / 36_524 - day_of_era / 146_096) / 365;
+    let day_of_year = day_of_era - (365 * year_of_era + year_of_era / 4 - year_of_era / 100);
+    let mp = (5 * day_of_year + 2) / 153;
+    let day = day_of_year - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = year_of_era + era * 400 + i64::from(month <= 2);
+    let (hour, minute, second) = (second_of_day / 3600, second_of_day / 60 % 60, second_of_day % 60);
+    format!("{year:04}-{month:02}-{day:02}T{hour:02}:{minute:02}:{second:02}Z")
 }
 
 pub mod fmi2 {
@@ -189,6 +212,8 @@ pub mod fmi2 {
         pub description: String,
         #[serde(rename = "@generationTool")]
         pub generation_tool: String,
+        #[serde(rename = "@generationDateAndTime", default, skip_serializing_if = "Option::is_none")]
+        pub generation_date_and_time: Option<String>,
         #[serde(rename = "@variableNamingConvention")]
         pub variable_naming_convention: String,
         #[serde(rename = "@numberOfEventIndicators")]
@@ -299,6 +324,8 @@ pub mod fmi2 {
         pub declared_type: Option<String>,
         #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
         pub start: Option<String>,
+        #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
+        pub min: Option<String>,
     }
 
     #[derive(Serialize, Deserialize, Debug, PartialEq)]
@@ -349,6 +376,7 @@ pub mod fmi2 {
             guid: rig.guid.clone(),
             description: rig.description.clone(),
             generation_tool: rig.generation_tool.clone(),
+            generation_date_and_time: rig.generation_date_and_time.clone(),
             variable_naming_convention: "flat".into(),
             number_of_event_indicators: 0,
             model_exchange: ModelExchange {
@@ -395,7 +423,11 @@ pub mod fmi2 {
                         variability: variability(v).into(),
                         initial: initial(v),
                         value: match v.kind {
-                            Kind::Real => Value::Real(Real { declared_type: declared_type(v), start: start(v, rig) }),
+                            Kind::Real => Value::Real(Real {
+                                declared_type: declared_type(v),
+                                start: start(v, rig),
+                                min: v.min.map(real),
+                            }),
                             Kind::Boolean => Value::Boolean(Boolean {}),
                         },
                     })
@@ -428,6 +460,8 @@ pub mod fmi3 {
         pub description: String,
         #[serde(rename = "@generationTool")]
         pub generation_tool: String,
+        #[serde(rename = "@generationDateAndTime", default, skip_serializing_if = "Option::is_none")]
+        pub generation_date_and_time: Option<String>,
         #[serde(rename = "@variableNamingConvention")]
         pub variable_naming_convention: String,
         #[serde(rename = "CoSimulation")]
@@ -508,6 +542,8 @@ pub mod fmi3 {
         pub declared_type: Option<String>,
         #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
         pub start: Option<String>,
+        #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
+        pub min: Option<String>,
     }
 
     #[derive(Serialize, Deserialize, Debug, PartialEq)]
@@ -559,6 +595,7 @@ pub mod fmi3 {
             instantiation_token: rig.guid.clone(),
             description: rig.description.clone(),
             generation_tool: rig.generation_tool.clone(),
+            generation_date_and_time: rig.generation_date_and_time.clone(),
             variable_naming_convention: "flat".into(),
             co_simulation: CoSimulation {
                 model_identifier: rig.name.clone(),
@@ -597,6 +634,7 @@ pub mod fmi3 {
                             initial: initial(v),
                             declared_type: declared_type(v),
                             start: start(v, rig),
+                            min: v.min.map(real),
                         }),
                         Kind::Boolean => Variable3::Boolean(Boolean {
                             name: v.name.clone(),

@@ -24,6 +24,8 @@ pub struct Variable {
     pub description: String,
     /// For outputs: the groups they depend on.
     pub depends_on: &'static [Key],
+    /// The smallest physical value, where there is one.
+    pub min: Option<f64>,
 }
 
 /// The ten platform parameters' value references start here.
@@ -47,6 +49,7 @@ pub fn table() -> Vec<Variable> {
             quantity: s.quantity,
             description: s.description,
             depends_on: s.depends_on,
+            min: s.min,
         })
         .collect()
 }

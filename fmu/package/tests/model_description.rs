@@ -1,7 +1,7 @@
 //! The modelDescription serializes, parses back to the same structure, and says what users
 //! script against: exact names, SI units, deg display units, dependencies.
 
-use psu6_fmu_package::description::{fmi2, fmi3, parse, Rig};
+use psu6_fmu_package::description::{date_and_time, fmi2, fmi3, parse, Rig};
 use psu6_fmu_package::variables::{table, Causality, FIRST_PARAMETER};
 
 fn rig() -> Rig {
@@ -11,7 +11,48 @@ fn rig() -> Rig {
         parameter_starts: [20.0, 0.05, 0.0, -0.03, 0.5, 2.0, 2.3, 0.0, -0.08, 0.0],
         description: "a <test> & \"rig\"".into(),
         generation_tool: "psu6 test".into(),
+        generation_date_and_time: None,
     }
+}
+
+#[test]
+fn the_xml_is_one_element_a_line_and_parses_back_with_a_date() {
+    let mut dated = rig();
+    dated.generation_date_and_time = Some(date_and_time(1_765_664_100));
+    let xml = fmi3::xml(&dated);
+    assert!(xml.lines().count() > 100, "indented, one element a line");
+    assert!(xml.lines().any(|l| l.trim_start().starts_with("<Float64 name=\"pitch\"")));
+    assert!(xml.contains("generationDateAndTime=\"2025-12-13T22:15:00Z\""), "{}", &xml[..400]);
+    let parsed: fmi3::ModelDescription = parse(&xml).unwrap();
+    assert_eq!(parsed, fmi3::model_description(&dated));
+    assert!(!fmi2::xml(&rig()).contains("generationDateAndTime"), "no date unless one is given");
+}
+
+#[test]
+fn dates_are_utc_calendar_dates() {
+    assert_eq!(date_and_time(0), "1970-01-01T00:00:00Z");
+    assert_eq!(date_and_time(951_782_400), "2000-02-29T00:00:00Z");
+    assert_eq!(date_and_time(4_107_542_399), "2100-02-28T23:59:59Z");
+}
+
+#[test]
+fn mass_and_principal_inertias_have_a_minimum() {
+    let xml = fmi2::xml(&rig());
+    let element = |name: &str| xml.lines().find(|l| l.contains(&format!("name=\"{name}\""))).unwrap().to_string();
+    let with_min: Vec<&str> = ["platform_mass", "platform_Ixx", "platform_Iyy", "platform_Izz"]
+        .into_iter()
+        .filter(|name| xml.contains(&format!("name=\"{name}\"")))
+        .collect();
+    assert_eq!(with_min.len(), 4);
+    // The Real element follows its ScalarVariable line.
+    let lines: Vec<&str> = xml.lines().collect();
+    for name in with_min {
+        let at = lines.iter().position(|l| l.contains(&format!("name=\"{name}\""))).unwrap();
+        assert!(lines[at + 1].contains("min=\"0.0\""), "{name}: {}", lines[at + 1]);
+    }
+    let product = element("platform_Ixy");
+    let at = lines.iter().position(|l| *l == product).unwrap();
+    assert!(!lines[at + 1].contains("min="), "a product of inertia has no minimum");
 }
 
 #[test]
