@@ -327,7 +327,7 @@ impl<L: Logger> Instance<L> {
         match unsafe { slice_argument_mut(bytes, size, "serializedState[]") } {
             Err(name) => self.error(&format!("{function}: {name} is NULL")),
             Ok(out) => {
-                out.copy_from_slice(&snapshot.to_bytes());
+                out.copy_from_slice(&snapshot.serialize());
                 Status::Ok
             }
         }
@@ -491,9 +491,9 @@ pub struct Snapshot {
 impl Snapshot {
     pub const SERIALIZED_SIZE: usize = 4 + Model::SERIALIZED_SIZE;
 
-    pub fn to_bytes(&self) -> Vec<u8> {
+    pub fn serialize(&self) -> Vec<u8> {
         let mut bytes = self.state.to_le_bytes().to_vec();
-        bytes.extend(self.model.to_bytes());
+        bytes.extend(self.model.serialize());
         bytes
     }
 

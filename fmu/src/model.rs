@@ -162,7 +162,7 @@ impl Model {
     }
 
     /// Bytes of the whole model, for serialized FMU states.
-    pub fn to_bytes(&self) -> Vec<u8> {
+    pub fn serialize(&self) -> Vec<u8> {
         let mut bytes = Vec::with_capacity(Self::SERIALIZED_SIZE);
         bytes.extend_from_slice(Self::MAGIC);
         for v in &self.values {
