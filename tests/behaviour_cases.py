@@ -217,6 +217,26 @@ def unreachable_poses_warn_and_name_the_chain():
 
 
 @case
+def leaving_the_stroke_clears_within_stroke_and_is_logged_once_per_excursion():
+    for fmu in (Fmi2(FMI2), Fmi3(FMI3)):
+        c = fmu.initialized()
+        step = stepper(fmu, c)
+        assert step() == OK and fmu.boolean(c, "within_stroke") == (OK, True)
+        excursions = lambda: fmu.log_text().count("within_stroke is false")
+        assert fmu.set(c, pitch=0.52) == OK
+        assert step() == WARNING, "the step that leaves the stroke warns"
+        assert fmu.boolean(c, "within_stroke") == (OK, False)
+        assert fmu.reachable(c), "the pose is valid, only beyond the travel limits"
+        assert excursions() == 1 and "slider" in fmu.log_text() and "slider 2 is 0.036254 m outside its stroke [-1.3, -0.6] m" in fmu.log_text(), fmu.log_text()
+        assert step() == OK and step() == OK, "the same excursion is not reported again"
+        assert excursions() == 1
+        assert fmu.set(c, pitch=0.0) == OK and step() == OK
+        assert fmu.boolean(c, "within_stroke") == (OK, True)
+        assert fmu.set(c, pitch=0.52) == OK and step() == WARNING
+        assert excursions() == 2, "a new excursion is reported"
+
+
+@case
 def finite_inputs_that_overflow_the_outputs_warn():
     for fmu in (Fmi2(FMI2), Fmi3(FMI3)):
         c = fmu.initialized()

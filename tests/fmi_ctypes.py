@@ -114,10 +114,15 @@ class Fmi2(Fmu):
         status = self.library.fmi2GetReal(c, refs, len(names), out)
         return status, list(out)
 
-    def reachable(self, c):
+    def boolean(self, c, name):
         out = (c_int * 1)()
-        assert self.library.fmi2GetBoolean(c, self.refs("reachable"), 1, out) == OK
-        return bool(out[0])
+        status = self.library.fmi2GetBoolean(c, self.refs(name), 1, out)
+        return status, bool(out[0])
+
+    def reachable(self, c):
+        status, value = self.boolean(c, "reachable")
+        assert status == OK
+        return value
 
 
 class Fmi3(Fmu):
@@ -173,10 +178,15 @@ class Fmi3(Fmu):
         status = self.library.fmi3GetFloat64(c, refs, len(names), out, len(names))
         return status, list(out)
 
-    def reachable(self, c):
+    def boolean(self, c, name):
         out = (c_bool * 1)()
-        assert self.library.fmi3GetBoolean(c, self.refs("reachable"), 1, out, 1) == OK
-        return bool(out[0])
+        status = self.library.fmi3GetBoolean(c, self.refs(name), 1, out, 1)
+        return status, bool(out[0])
+
+    def reachable(self, c):
+        status, value = self.boolean(c, "reachable")
+        assert status == OK
+        return value
 
     def do_step(self, c, t, h):
         flags = [c_bool(), c_bool(), c_bool()]

@@ -109,8 +109,15 @@ impl<L: Logger> Instance<L> {
     /// Brings the outputs up to date; Warning (logged, naming the input or chain) when the
     /// inputs have no valid solution.
     pub fn evaluate(&mut self, function: &str) -> Status {
-        if let Err(message) = self.model.update() {
-            self.log(Status::Warning, &format!("{function}: {message}; outputs keep their last valid values"));
+        match self.model.update() {
+            Err(message) => {
+                self.log(Status::Warning, &format!("{function}: {message}; outputs keep their last valid values"));
+            }
+            Ok(Some(notice)) => {
+                self.log(Status::Warning, &format!("{function}: {notice}"));
+                return Status::Warning;
+            }
+            Ok(None) => {}
         }
         if self.model.reachable() {
             Status::Ok

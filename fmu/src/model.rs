@@ -45,6 +45,8 @@ pub struct Model {
     /// `reachable`'s slot is unused).
     values: [f64; rigid::SIGNALS],
     reachable: bool,
+    /// Which sliders were outside their stroke at the last valid evaluation.
+    outside_stroke: [bool; 6],
     /// Inputs or parameters changed since the last evaluation.
     dirty: bool,
 }
@@ -53,7 +55,7 @@ impl Default for Model {
     fn default() -> Self {
         let mut values = [0.0; rigid::SIGNALS];
         TABLE.write(&mut values, Key::Platform, &psu6_equations::PLATFORM_DEFAULT);
-        Model { values, reachable: false, dirty: true }
+        Model { values, reachable: false, outside_stroke: [false; 6], dirty: true }
     }
 }
 
@@ -82,11 +84,17 @@ impl Model {
         self.reachable
     }
 
+    pub fn within_stroke(&self) -> bool {
+        !self.outside_stroke.contains(&true)
+    }
+
     /// Recomputes the outputs if anything changed. When that evaluation fails the Real outputs
     /// keep their last valid values, `reachable` is false and the message names the input or chain.
-    pub fn update(&mut self) -> Result<(), String> {
+    /// A valid evaluation that takes a slider out of its stroke gives a notice naming the slider
+    /// and by how much, once per excursion.
+    pub fn update(&mut self) -> Result<Option<String>, String> {
         if !self.dirty {
-            return Ok(());
+            return Ok(None);
         }
         self.dirty = false;
         self.reachable = false;
@@ -108,7 +116,29 @@ impl Model {
             TABLE.write(&mut self.values, *key, group);
         }
         self.reachable = true;
-        Ok(())
+        Ok(self.track_stroke(&s))
+    }
+
+    /// Updates which sliders are outside their stroke; a notice for those that just left it.
+    fn track_stroke(&mut self, s: &[f64; 6]) -> Option<String> {
+        let mut notice: Option<String> = None;
+        for (i, (&s, stroke)) in s.iter().zip(psu6_equations::STROKES).enumerate() {
+            let Some([low, high]) = stroke else { continue };
+            let beyond = (low - s).max(s - high);
+            let outside = beyond > 0.0;
+            if outside && !self.outside_stroke[i] {
+                let text = notice.get_or_insert_with(|| format!("at t = {}:", psu6_model::display_time(self.time())));
+                let _ = std::fmt::Write::write_fmt(
+                    text,
+                    format_args!(
+                        " slider {} is {beyond:.6} m outside its stroke [{low}, {high}] m (s = {s:.6} m);",
+                        i + 1
+                    ),
+                );
+            }
+            self.outside_stroke[i] = outside;
+        }
+        notice.map(|text| format!("{} within_stroke is false", text))
     }
 
     /// Checks the platform parameters before leaving initialization.
@@ -156,6 +186,7 @@ impl Model {
     pub fn get_boolean(&self, vr: u32) -> Result<bool, AccessError> {
         match vr as usize {
             rigid::REACHABLE => Ok(self.reachable),
+            rigid::WITHIN_STROKE => Ok(self.within_stroke()),
             other if other < rigid::SIGNALS => Err(AccessError::WrongType(vr)),
             _ => Err(AccessError::Unknown(vr)),
         }
@@ -170,6 +201,7 @@ impl Model {
         }
         bytes.push(u8::from(self.reachable));
         bytes.push(u8::from(self.dirty));
+        bytes.extend(self.outside_stroke.map(u8::from));
         bytes
     }
 
@@ -177,15 +209,15 @@ impl Model {
         if bytes.len() != Self::SERIALIZED_SIZE || !bytes.starts_with(Self::MAGIC) {
             return None;
         }
-        let floats = bytes[Self::MAGIC.len()..bytes.len() - 2].chunks_exact(8);
+        let (floats, flags) = bytes[Self::MAGIC.len()..].split_at(8 * rigid::SIGNALS);
         let mut values = [0.0; rigid::SIGNALS];
-        for (v, chunk) in values.iter_mut().zip(floats) {
+        for (v, chunk) in values.iter_mut().zip(floats.chunks_exact(8)) {
             *v = f64::from_le_bytes(chunk.try_into().expect("eight bytes"));
         }
-        let flags = &bytes[bytes.len() - 2..];
-        Some(Model { values, reachable: flags[0] == 1, dirty: flags[1] == 1 })
+        let outside_stroke = std::array::from_fn(|i| flags[2 + i] == 1);
+        Some(Model { values, reachable: flags[0] == 1, dirty: flags[1] == 1, outside_stroke })
     }
 
-    const MAGIC: &'static [u8] = b"psu6-fmu-state-2";
-    pub const SERIALIZED_SIZE: usize = 16 + 8 * rigid::SIGNALS + 2;
+    const MAGIC: &'static [u8] = b"psu6-fmu-state-3";
+    pub const SERIALIZED_SIZE: usize = 16 + 8 * rigid::SIGNALS + 2 + 6;
 }

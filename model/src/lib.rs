@@ -29,3 +29,10 @@ pub fn fingerprint(rig: &Rig) -> u128 {
     text.bytes()
         .fold(0x6C62_272E_07BB_0142_62B8_2175_6295_C58D, |hash, byte| (hash ^ u128::from(byte)).wrapping_mul(PRIME))
 }
+
+/// A time for messages: seconds rounded to the microsecond, without trailing zeros (`0.072 s`).
+pub fn display_time(t: f64) -> String {
+    let text = format!("{t:.6}");
+    let text = if text.contains('.') { text.trim_end_matches('0').trim_end_matches('.') } else { &text };
+    format!("{text} s")
+}

@@ -136,6 +136,7 @@ pub enum Key {
     SliderForce,
     JacobianCondition,
     Reachable,
+    WithinStroke,
     Platform,
 }
 
@@ -491,6 +492,15 @@ pub mod rigid {
                 "false when the inputs have no valid solution; the Real outputs then hold their last valid values",
             depends_on: EVERYTHING,
         },
+        Group {
+            key: Key::WithinStroke,
+            members: Members::One("within_stroke"),
+            role: Role::Output,
+            kind: Kind::Boolean,
+            quantity: Quantity::Dimensionless,
+            description: "false while a slider is outside the stroke of its geometry file (logged once per excursion)",
+            depends_on: &[Key::Pose],
+        },
         group(Key::Platform, Members::Listed(PLATFORM), Role::Parameter, Quantity::Mass, "{}", &[]),
     ]);
 
@@ -501,6 +511,7 @@ pub mod rigid {
     pub const SLIDER_FORCES: usize = TABLE.range(Key::SliderForce).start;
     pub const JACOBIAN_CONDITION: usize = TABLE.index(Key::JacobianCondition);
     pub const REACHABLE: usize = TABLE.index(Key::Reachable);
+    pub const WITHIN_STROKE: usize = TABLE.index(Key::WithinStroke);
     pub const PLATFORM_PARAMETERS: std::ops::Range<usize> = TABLE.range(Key::Platform);
     pub const SIGNALS: usize = TABLE.len();
 
@@ -564,7 +575,7 @@ mod tests {
     fn the_rigid_table_has_the_fmus_names_in_order() {
         let t = rigid::TABLE;
         let names: Vec<String> = t.signals().into_iter().map(|s| s.name).collect();
-        assert_eq!(names.len(), 61);
+        assert_eq!(names.len(), 62);
         assert_eq!(&names[..8], ["time", "x", "y", "z", "roll", "pitch", "yaw", "x_dot"]);
         assert_eq!(names[19], "load_Fx");
         assert_eq!(names[24], "load_Mz");
@@ -572,9 +583,10 @@ mod tests {
         assert_eq!(names[31], "L1_dot");
         assert_eq!(names[rigid::SLIDER_FORCES + 5], "F6");
         assert_eq!(names[rigid::REACHABLE], "reachable");
-        assert_eq!(names[60], "platform_Iyz");
+        assert_eq!(names[rigid::WITHIN_STROKE], "within_stroke");
+        assert_eq!(names[61], "platform_Iyz");
         assert_eq!(t.find("pitch_ddot"), Some(17));
-        assert_eq!(t.name(61), None);
+        assert_eq!(t.name(62), None);
     }
 
     #[test]

@@ -222,6 +222,13 @@ fn constants(rig: &Rig) -> TokenStream {
     let name = &rig.name;
     let fingerprint = Literal::u128_unsuffixed(psu6_model::fingerprint(rig));
     let platform = rig.platform.values().map(literal);
+    let strokes = rig.chains.iter().map(|chain| match chain.stroke {
+        Some([low, high]) => {
+            let (low, high) = (literal(low), literal(high));
+            quote!(Some([#low, #high]))
+        }
+        None => quote!(None),
+    });
     quote! {
         /// The rig's name in its geometry file.
         pub const RIG_NAME: &str = #name;
@@ -229,5 +236,7 @@ fn constants(rig: &Rig) -> TokenStream {
         pub const FINGERPRINT: u128 = #fingerprint;
         /// The platform's inertial values in the geometry file, in `PlatformInertia::values` order.
         pub const PLATFORM_DEFAULT: [f64; 10] = [#(#platform),*];
+        /// Each slider's travel limits (m) in the geometry file, where it gives them.
+        pub const STROKES: [Option<[f64; 2]>; 6] = [#(#strokes),*];
     }
 }

@@ -12,8 +12,43 @@ fn condition(rig: &Rig, q: &Vector6<f64>) -> Result<f64, String> {
     Ok(psu6_model::kinematics::condition_number(&rig.jacobian(q).map_err(|e| e.to_string())?))
 }
 
+/// For each slider that leaves its stroke: how far at most, and when (time, slider positions).
+pub fn stroke_excursions<'a>(rig: &Rig, samples: impl IntoIterator<Item = (f64, &'a [f64; 6])>) -> Vec<String> {
+    let mut worst: [Option<(f64, f64)>; 6] = [None; 6];
+    for (t, s) in samples {
+        for (i, chain) in rig.chains.iter().enumerate() {
+            let Some([low, high]) = chain.stroke else { continue };
+            let beyond = (low - s[i]).max(s[i] - high);
+            if beyond > 0.0 && worst[i].is_none_or(|(b, _)| beyond > b) {
+                worst[i] = Some((beyond, t));
+            }
+        }
+    }
+    worst
+        .iter()
+        .enumerate()
+        .filter_map(|(i, w)| {
+            let (beyond, t) = (*w)?;
+            let [low, high] = rig.chains[i].stroke?;
+            Some(format!(
+                "slider {} leaves its stroke [{low}, {high}] m, by up to {:.1} mm (t = {})",
+                i + 1,
+                beyond * 1e3,
+                psu6_model::display_time(t)
+            ))
+        })
+        .collect()
+}
+
+/// What `psu6 check` found.
+pub struct Report {
+    pub text: String,
+    /// Sliders that the motion takes out of their stroke ([`stroke_excursions`]).
+    pub outside_stroke: Vec<String>,
+}
+
 /// The report; errors name the time and chain of a sample without solution.
-pub fn report(rig: &Rig, samples: &Samples, motion_name: &str) -> Result<String, String> {
+pub fn report(rig: &Rig, samples: &Samples, motion_name: &str) -> Result<Report, String> {
     let mut out = String::new();
     let home = Vector6::zeros();
     let g = gruebler_count();
@@ -42,11 +77,13 @@ pub fn report(rig: &Rig, samples: &Samples, motion_name: &str) -> Result<String,
     let mut min_angle = (f64::INFINITY, 0usize, 0.0);
     let mut s_range = [(f64::INFINITY, f64::NEG_INFINITY); 6];
     let (mut peak_force, mut peak_speed, mut peak_power) = ([0.0f64; 6], [0.0f64; 6], [0.0f64; 6]);
+    let mut positions = Vec::with_capacity(samples.time.len());
     for (t, u) in samples.time.iter().zip(&samples.inputs) {
         let (motion, load) = psu6_model::signals::rigid::motion_and_load(u);
-        let kin = rig.kinematics(&motion).map_err(|e| format!("{motion_name}, t = {t} s: {e}"))?;
-        let forces =
-            rig.inverse_dynamics(&rig.platform, &kin, &load).map_err(|e| format!("{motion_name}, t = {t} s: {e}"))?;
+        let at = |e: &dyn std::fmt::Display| format!("{motion_name}, t = {}: {e}", psu6_model::display_time(*t));
+        let kin = rig.kinematics(&motion).map_err(|e| at(&e))?;
+        let forces = rig.inverse_dynamics(&rig.platform, &kin, &load).map_err(|e| at(&e))?;
+        positions.push(<[f64; 6]>::from(kin.slider_positions()));
         for (i, ck) in kin.chains.iter().enumerate() {
             if ck.strut_rail_angle < min_angle.0 {
                 min_angle = (ck.strut_rail_angle, i + 1, *t);
@@ -95,5 +132,6 @@ pub fn report(rig: &Rig, samples: &Samples, motion_name: &str) -> Result<String,
         )
         .unwrap();
     }
-    Ok(out)
+    let outside_stroke = stroke_excursions(rig, samples.time.iter().copied().zip(&positions));
+    Ok(Report { text: out, outside_stroke })
 }

@@ -187,7 +187,16 @@ fn simulate(workspace: Option<&Path>, args: SimulateArgs) -> Result<ExitCode, St
     for path in [csv, displacement, force] {
         println!("{}", path.display());
     }
-    Ok(ExitCode::SUCCESS)
+    let outside = psu6::check::stroke_excursions(&rig, samples.time.iter().copied().zip(rows.iter().map(|r| &r.s)));
+    stroke_verdict(&outside)
+}
+
+/// Failure, with each slider named, when the motion leaves the stroke.
+fn stroke_verdict(outside: &[String]) -> Result<ExitCode, String> {
+    if outside.is_empty() {
+        return Ok(ExitCode::SUCCESS);
+    }
+    Err(format!("the motion leaves the sliders' stroke: {}", outside.join("; ")))
 }
 
 fn run(cli: Cli) -> Result<ExitCode, String> {
@@ -209,8 +218,9 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
         Command::Check { geometry, motion } => {
             let rig = load(geometry.as_deref())?;
             let (name, samples) = motion.samples()?;
-            print!("{}", psu6::check::report(&rig, &samples, &name)?);
-            Ok(ExitCode::SUCCESS)
+            let report = psu6::check::report(&rig, &samples, &name)?;
+            print!("{}", report.text);
+            stroke_verdict(&report.outside_stroke)
         }
     }
 }

@@ -159,3 +159,20 @@ fn an_unreachable_sample_names_the_time_and_chain() {
     assert!(!output.status.success());
     assert!(stderr(&output).contains("t = 0 s: chain 5: unreachable"), "{}", stderr(&output));
 }
+
+#[test]
+fn a_motion_beyond_the_stroke_fails_check_and_simulate_naming_the_slider() {
+    let dir = tempfile::tempdir().unwrap();
+    let motion = dir.path().join("beyond.csv");
+    std::fs::write(&motion, "time,pitch\n0,0\n0.001,0.52\n0.002,0\n").unwrap();
+    let expected = "slider 2 leaves its stroke [-1.3, -0.6] m, by up to 36.3 mm (t = 0.001 s)";
+    let check = psu6(&["check", "--motion", motion.to_str().unwrap()]);
+    assert!(!check.status.success() && stderr(&check).contains(expected), "{}", stderr(&check));
+    assert!(String::from_utf8_lossy(&check.stdout).contains("OUTSIDE [-1.3, -0.6]"), "the report is printed");
+    let out = dir.path().join("out");
+    let simulate = psu6(&["simulate", "--motion", motion.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(!simulate.status.success() && stderr(&simulate).contains(expected), "{}", stderr(&simulate));
+    assert!(out.join("wind_tunnel_beyond.csv").exists(), "the results are written all the same");
+    let inside = psu6(&["check", "--motion", "pitch", "--amplitude", "10"]);
+    assert!(inside.status.success(), "{}", stderr(&inside));
+}
