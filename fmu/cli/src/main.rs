@@ -9,8 +9,16 @@ use psu6::simulate::{self, MotionLaw, Samples};
 use psu6_model::geometry::DEFAULT_GEOMETRY_PATH;
 use psu6_model::Rig;
 
+const EXAMPLES: &str = "Examples:
+  psu6 fmu                                   build target/fmu/wind_tunnel.fmu and wind_tunnel_fmi3.fmu
+  psu6 fmu --geometry my_rig.toml            the same for another rig (target/fmu/<name>.fmu)
+  psu6 simulate                              the paper's pitch case: CSV and plots in target/simulate
+  psu6 simulate --motion sine6 --amplitude 5 all six axes, ±5° and ±10 mm
+  psu6 simulate --motion recorded.csv        a recorded motion (columns: time and FMU inputs)
+  psu6 check --geometry my_rig.toml          mobility, home forces and the motion's extremes";
+
 #[derive(Parser)]
-#[command(version, about = "The 6-PSU wind-tunnel manipulator as FMUs: build, simulate, check")]
+#[command(version, about = "The 6-PSU wind-tunnel manipulator as FMUs: build, simulate, check", after_help = EXAMPLES)]
 struct Cli {
     /// The psu6 source tree to build in (default: the one containing the current folder).
     #[arg(long, global = true, env = "PSU6_WORKSPACE")]
@@ -21,18 +29,22 @@ struct Cli {
 
 #[derive(clap::Args, Clone)]
 struct MotionArgs {
-    /// `pitch` (the paper's), `sine6` (all six axes) or a CSV file with `time` and FMU input columns.
+    /// `pitch` (the paper's β = A·sin(2πft)), `sine6` (all six axes), or a CSV file: a `time`
+    /// column (s, increasing) and FMU input columns by name, the others 0: x, y, z (m), roll,
+    /// pitch, yaw (rad), their `_dot` (m/s, rad/s) and `_ddot` (m/s², rad/s²), load_Fx..load_Fz
+    /// (N) and load_Mx..load_Mz (N·m). Quoted names, a byte-order mark and `#` comment lines are
+    /// accepted (as fmpy writes them).
     #[arg(long, default_value = "pitch")]
     motion: String,
-    /// Angular amplitude, degrees.
-    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
-    amplitude: f64,
-    /// Hz.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    frequency: f64,
-    /// Seconds (built-in motions).
-    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
-    duration: f64,
+    /// Angular amplitude of the built-in motions, degrees (translations of sine6: 2 mm per degree) [default: 10].
+    #[arg(long, allow_negative_numbers = true)]
+    amplitude: Option<f64>,
+    /// Frequency of the built-in motions, Hz [default: 1].
+    #[arg(long, allow_negative_numbers = true)]
+    frequency: Option<f64>,
+    /// Duration of the built-in motions, s, sampled every 1 ms [default: 2].
+    #[arg(long, allow_negative_numbers = true)]
+    duration: Option<f64>,
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
@@ -44,6 +56,7 @@ enum Via {
 #[derive(Subcommand)]
 enum Command {
     /// Generate, build and package the FMI 2.0 (CS + ME) and FMI 3.0 (CS) FMUs.
+    #[command(after_help = EXAMPLES)]
     Fmu {
         /// Geometry file [default: model/geometry/wind_tunnel.toml of the workspace].
         #[arg(long)]
@@ -53,6 +66,7 @@ enum Command {
         out: Option<PathBuf>,
     },
     /// Run a motion law; write a CSV and PNG plots of slider displacements and forces.
+    #[command(after_help = EXAMPLES)]
     Simulate {
         /// Geometry file [default: the built-in wind-tunnel rig].
         #[arg(long)]
@@ -65,10 +79,12 @@ enum Command {
         /// The FMU for `--via fmu` [default: the workspace's target/fmu/<name>.fmu].
         #[arg(long)]
         fmu: Option<PathBuf>,
+        /// Folder for the CSV and the plots.
         #[arg(long, default_value = "target/simulate")]
         out: PathBuf,
     },
     /// Validate a geometry and report mobility, home pose, Jacobian condition and the motion's extremes.
+    #[command(after_help = EXAMPLES)]
     Check {
         /// Geometry file [default: the built-in wind-tunnel rig].
         #[arg(long)]
@@ -80,17 +96,24 @@ enum Command {
 
 impl MotionArgs {
     fn samples(&self) -> Result<(String, Samples), String> {
+        let (amplitude_deg, frequency) = (self.amplitude.unwrap_or(10.0), self.frequency.unwrap_or(1.0));
         let law = match self.motion.as_str() {
-            "pitch" => MotionLaw::Pitch { amplitude_deg: self.amplitude, frequency: self.frequency },
-            "sine6" => MotionLaw::Sine6 { amplitude_deg: self.amplitude, frequency: self.frequency },
-            file if file.ends_with(".csv") => MotionLaw::File(PathBuf::from(file)),
+            "pitch" => MotionLaw::Pitch { amplitude_deg, frequency },
+            "sine6" => MotionLaw::Sine6 { amplitude_deg, frequency },
+            file if file.ends_with(".csv") => {
+                let given = [("--amplitude", self.amplitude), ("--frequency", self.frequency), ("--duration", self.duration)];
+                if let Some((option, _)) = given.iter().find(|(_, v)| v.is_some()) {
+                    return Err(format!("{option} is for the built-in motions; {file} gives its own samples"));
+                }
+                MotionLaw::File(PathBuf::from(file))
+            }
             other => return Err(format!("unknown motion {other:?}: use pitch, sine6 or a .csv file")),
         };
         let name = match &law {
             MotionLaw::File(path) => path.display().to_string(),
             _ => self.motion.clone(),
         };
-        Ok((name, Samples::from_law(&law, self.duration)?))
+        Ok((name, Samples::from_law(&law, self.duration.unwrap_or(2.0))?))
     }
 }
 

@@ -64,40 +64,56 @@ impl Samples {
     }
 
     /// Reads a CSV: a `time` column (increasing) and any of the FMU's input columns; the others are 0.
+    /// Accepts what fmpy and spreadsheets write: a UTF-8 byte-order mark, quoted names, `#`
+    /// comment lines. Errors name the file, line and column.
     pub fn from_csv(path: &Path) -> Result<Samples, String> {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-        let (_, header) = lines.next().ok_or_else(|| format!("{}: empty file", path.display()))?;
-        let names = input_names();
+        let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+        let at = |line: usize| format!("{} line {line}", path.display());
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| (i + 1, l.trim()))
+            .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+        let (header_line, header) = lines.next().ok_or_else(|| format!("{}: no header line", path.display()))?;
+        let names: Vec<&str> = cells(header).collect();
+        let inputs = input_names();
         let mut columns = Vec::new();
         let mut time_column = None;
-        for (i, name) in header.split(',').map(str::trim).enumerate() {
+        for (i, &name) in names.iter().enumerate() {
+            if names[..i].contains(&name) {
+                return Err(format!("{}: column `{name}` appears twice", at(header_line)));
+            }
             if name == "time" {
                 time_column = Some(i);
-            } else if let Some(k) = names.iter().position(|n| n == name) {
+            } else if let Some(k) = inputs.iter().position(|n| n == name) {
                 columns.push((i, k));
             } else {
                 return Err(format!(
                     "{}: unknown column `{name}` (expected `time` and FMU inputs: {})",
-                    path.display(),
-                    names.join(", ")
+                    at(header_line),
+                    inputs.join(", ")
                 ));
             }
         }
-        let time_column = time_column.ok_or_else(|| format!("{}: no `time` column", path.display()))?;
-        let header_names: Vec<&str> = header.split(',').map(str::trim).collect();
+        let time_column = time_column.ok_or_else(|| format!("{}: no `time` column", at(header_line)))?;
         let mut samples = Samples::default();
         for (number, line) in lines {
-            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+            let row: Vec<&str> = cells(line).collect();
+            if row.len() != names.len() {
+                return Err(format!("{}: {} cells, the header has {}", at(number), row.len(), names.len()));
+            }
             let value = |i: usize| -> Result<f64, String> {
-                let cell = cells.get(i).copied().unwrap_or("");
-                cell.parse::<f64>().map_err(|_| {
-                    format!("{} line {}: `{}` = {cell:?} is not a number", path.display(), number + 1, header_names[i])
-                })
+                match row[i].parse::<f64>() {
+                    Ok(v) if v.is_finite() => Ok(v),
+                    _ => Err(format!("{}, column `{}`: {:?} is not a finite number", at(number), names[i], row[i])),
+                }
             };
             let t = value(time_column)?;
-            if samples.time.last().is_some_and(|&last| t <= last) {
-                return Err(format!("{} line {}: time {t} does not increase", path.display(), number + 1));
+            if let Some(&last) = samples.time.last() {
+                if t <= last {
+                    return Err(format!("{}: time {t} does not increase", at(number)));
+                }
             }
             let mut u = [0.0; INPUT_COUNT];
             for &(i, k) in &columns {
@@ -111,6 +127,14 @@ impl Samples {
         }
         Ok(samples)
     }
+}
+
+/// The cells of a CSV line, trimmed and without surrounding double quotes.
+fn cells(line: &str) -> impl Iterator<Item = &str> {
+    line.split(',').map(|cell| {
+        let cell = cell.trim();
+        cell.strip_prefix('"').and_then(|c| c.strip_suffix('"')).unwrap_or(cell)
+    })
 }
 
 /// Outputs of one sample.
@@ -139,7 +163,7 @@ pub fn run_native(samples: &Samples) -> Result<Vec<Row>, String> {
             let [q, q_dot, q_ddot, load] = evaluate_arguments(u);
             psu6_equations::evaluate(&q, &q_dot, &q_ddot, &load, &platform)
                 .map(|r| Row { s: r.s, s_dot: r.s_dot, s_ddot: r.s_ddot, forces: r.forces })
-                .map_err(|e| format!("t = {t} s: {e}"))
+                .map_err(|e| format!("t = {}: {e}", psu6_model::display_time(*t)))
         })
         .collect()
 }
@@ -176,7 +200,7 @@ pub fn run_fmu(fmu: &Path, samples: &Samples) -> Result<Vec<Row>, String> {
     let mut rows = Vec::with_capacity(samples.time.len());
     for (k, (t, u)) in samples.time.iter().zip(&samples.inputs).enumerate() {
         let step = samples.time.get(k + 1).map_or(STEP, |next| next - t);
-        let at = |e: &dyn std::fmt::Display| format!("{}: t = {t} s: {e}", fmu.display());
+        let at = |e: &dyn std::fmt::Display| format!("{}: t = {}: {e}", fmu.display(), psu6_model::display_time(*t));
         instance.set_real(&inputs, u).map_err(|e| at(&e))?;
         instance.do_step(*t, step, true).map_err(|e| at(&e))?;
         instance.get_boolean(&[rigid::REACHABLE as u32], &mut reachable).map_err(|e| at(&e))?;

@@ -176,3 +176,78 @@ fn a_motion_beyond_the_stroke_fails_check_and_simulate_naming_the_slider() {
     let inside = psu6(&["check", "--motion", "pitch", "--amplitude", "10"]);
     assert!(inside.status.success(), "{}", stderr(&inside));
 }
+
+#[test]
+fn motion_files_as_fmpy_writes_them_are_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, reference) = simulate(dir.path(), &["--duration", "0.01"]);
+    let file = dir.path().join("fmpy.csv");
+    let mut text = String::from("\u{feff}# written by a tool\n\"time\",\"pitch\",\"pitch_dot\",\"pitch_ddot\"\n");
+    for row in &reference {
+        text += &format!("{:?},{:?},{:?},{:?}\n", row[0], row[5], row[11], row[17]);
+    }
+    std::fs::write(&file, text).unwrap();
+    let (_, replay) = simulate(dir.path(), &["--motion", file.to_str().unwrap()]);
+    assert_eq!(replay, reference);
+}
+
+#[test]
+fn bad_motion_files_and_options_name_what_is_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = |name: &str, text: &str| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        path.to_str().unwrap().to_string()
+    };
+    let cases = [
+        (vec![file("twice.csv", "time,pitch,pitch\n0,0,0\n")], "twice.csv line 1: column `pitch` appears twice"),
+        (vec![file("extra.csv", "time,pitch\n0,0\n0.001,0,7\n")], "extra.csv line 3: 3 cells, the header has 2"),
+        (vec![file("nan.csv", "time,pitch\n0,0\nNaN,0\n")], "nan.csv line 3, column `time`: \"NaN\" is not a finite number"),
+        (vec![file("inf.csv", "time,roll\n0,inf\n")], "inf.csv line 2, column `roll`: \"inf\" is not a finite number"),
+        (vec![file("ok.csv", "time,pitch\n0,0\n"), "--amplitude".into(), "5".into()], "--amplitude is for the built-in motions"),
+    ];
+    for (motion, message) in cases {
+        let mut args = vec!["check".to_string(), "--motion".to_string()];
+        args.extend(motion);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let output = psu6(&args);
+        assert!(!output.status.success(), "{args:?} must fail");
+        assert!(stderr(&output).contains(message), "{args:?}: {message:?} in {}", stderr(&output));
+    }
+}
+
+#[test]
+fn help_explains_every_option_and_ends_with_examples() {
+    for command in [&["--help"][..], &["simulate", "--help"], &["fmu", "--help"], &["check", "--help"]] {
+        let output = psu6(command);
+        let help = String::from_utf8_lossy(&output.stdout);
+        assert!(output.status.success() && help.trim_end().contains("Examples:\n  psu6 fmu"), "{help}");
+        let undocumented: Vec<&str> =
+            help.lines().filter(|l| l.trim_start().starts_with("--") && !l.trim_start().contains("  ")).collect();
+        assert!(undocumented.is_empty(), "{command:?}: {undocumented:?}");
+    }
+    let simulate = String::from_utf8_lossy(&psu6(&["simulate", "--help"]).stdout).into_owned();
+    for unit in ["time` column (s", "(rad)", "(N·m)"] {
+        assert!(simulate.contains(unit), "{unit} in {simulate}");
+    }
+}
+
+#[test]
+fn outside_a_checkout_check_works_and_fmu_says_what_it_needs() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_psu6"))
+            .args(args)
+            .current_dir(dir.path())
+            .env_remove("PSU6_WORKSPACE")
+            .output()
+            .unwrap()
+    };
+    let check = run(&["check"]);
+    assert!(check.status.success(), "the built-in rig needs no checkout: {}", stderr(&check));
+    let fmu = run(&["fmu"]);
+    assert!(!fmu.status.success());
+    assert!(stderr(&fmu).contains("pass --workspace DIR"), "{}", stderr(&fmu));
+    let wrong = run(&["--workspace", dir.path().to_str().unwrap(), "fmu"]);
+    assert!(stderr(&wrong).contains("is not a psu6 source tree"), "{}", stderr(&wrong));
+}
