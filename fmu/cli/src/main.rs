@@ -101,7 +101,8 @@ impl MotionArgs {
             "pitch" => MotionLaw::Pitch { amplitude_deg, frequency },
             "sine6" => MotionLaw::Sine6 { amplitude_deg, frequency },
             file if file.ends_with(".csv") => {
-                let given = [("--amplitude", self.amplitude), ("--frequency", self.frequency), ("--duration", self.duration)];
+                let given =
+                    [("--amplitude", self.amplitude), ("--frequency", self.frequency), ("--duration", self.duration)];
                 if let Some((option, _)) = given.iter().find(|(_, v)| v.is_some()) {
                     return Err(format!("{option} is for the built-in motions; {file} gives its own samples"));
                 }
@@ -195,14 +196,16 @@ fn simulate(workspace: Option<&Path>, args: SimulateArgs) -> Result<ExitCode, St
     let displacement = out.join(format!("{stem}_displacement.png"));
     let force = out.join(format!("{stem}_force.png"));
     let title = format!("rig {}, {name} motion", rig.name);
+    // Displacement from the home pose, in mm, as in the paper's figures.
+    let home: [f64; 6] = rig.slider_positions(&nalgebra::Vector6::zeros()).map_err(|e| e.to_string())?.into();
     psu6::plot::six_lines(
         &displacement,
-        &format!("Slider displacement, {title}"),
-        "L (m)",
+        &format!("Slider displacement from home, {title}"),
+        "L − L(home) (mm)",
         "L",
         &samples,
         &rows,
-        |r| r.s,
+        |r| std::array::from_fn(|i| (r.s[i] - home[i]) * 1e3),
     )?;
     psu6::plot::six_lines(&force, &format!("Slider driving force, {title}"), "F (N)", "F", &samples, &rows, |r| {
         r.forces

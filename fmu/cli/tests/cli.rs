@@ -202,9 +202,15 @@ fn bad_motion_files_and_options_name_what_is_wrong() {
     let cases = [
         (vec![file("twice.csv", "time,pitch,pitch\n0,0,0\n")], "twice.csv line 1: column `pitch` appears twice"),
         (vec![file("extra.csv", "time,pitch\n0,0\n0.001,0,7\n")], "extra.csv line 3: 3 cells, the header has 2"),
-        (vec![file("nan.csv", "time,pitch\n0,0\nNaN,0\n")], "nan.csv line 3, column `time`: \"NaN\" is not a finite number"),
+        (
+            vec![file("nan.csv", "time,pitch\n0,0\nNaN,0\n")],
+            "nan.csv line 3, column `time`: \"NaN\" is not a finite number",
+        ),
         (vec![file("inf.csv", "time,roll\n0,inf\n")], "inf.csv line 2, column `roll`: \"inf\" is not a finite number"),
-        (vec![file("ok.csv", "time,pitch\n0,0\n"), "--amplitude".into(), "5".into()], "--amplitude is for the built-in motions"),
+        (
+            vec![file("ok.csv", "time,pitch\n0,0\n"), "--amplitude".into(), "5".into()],
+            "--amplitude is for the built-in motions",
+        ),
     ];
     for (motion, message) in cases {
         let mut args = vec!["check".to_string(), "--motion".to_string()];
@@ -250,4 +256,15 @@ fn outside_a_checkout_check_works_and_fmu_says_what_it_needs() {
     assert!(stderr(&fmu).contains("pass --workspace DIR"), "{}", stderr(&fmu));
     let wrong = run(&["--workspace", dir.path().to_str().unwrap(), "fmu"]);
     assert!(stderr(&wrong).contains("is not a psu6 source tree"), "{}", stderr(&wrong));
+}
+
+#[test]
+fn a_one_sample_motion_is_a_clear_error_for_the_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let motion = dir.path().join("one.csv");
+    std::fs::write(&motion, "time,pitch\n0,0.1\n").unwrap();
+    let output = psu6(&["simulate", "--motion", motion.to_str().unwrap(), "--out", dir.path().to_str().unwrap()]);
+    assert!(!output.status.success());
+    assert!(stderr(&output).contains("a plot needs two samples or more, the motion has one"), "{}", stderr(&output));
+    assert!(dir.path().join("wind_tunnel_one.csv").exists(), "the CSV is written first");
 }
