@@ -308,3 +308,32 @@ pub fn build_fmus(workspace: &Path, geometry: &Path, out: &Path) -> Result<Fmus,
     )?;
     Ok(fmus)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zig_is_found_in_the_workspace_venv() {
+        let workspace = tempfile::tempdir().unwrap();
+        let bin = workspace.path().join(".venv/bin");
+        std::fs::create_dir_all(&bin).unwrap();
+        std::fs::write(bin.join("cargo-zigbuild"), "").unwrap();
+        // cargo-zigbuild alone is not enough: zig must be there too (here, the ziglang package).
+        let without_zig = Linker::find(workspace.path());
+        assert!(
+            without_zig == Linker::Native
+                || !matches!(&without_zig, Linker::Zig { zigbuild } if zigbuild.starts_with(workspace.path()))
+        );
+        std::fs::create_dir_all(workspace.path().join(".venv/lib/python3.11/site-packages/ziglang")).unwrap();
+        assert_eq!(Linker::find(workspace.path()), Linker::Zig { zigbuild: bin.join("cargo-zigbuild") });
+        assert_eq!(Linker::find(workspace.path()).requirement(), "glibc 2.17 or later");
+    }
+
+    #[test]
+    fn a_native_build_says_how_to_get_portable_fmus() {
+        let requirement = Linker::Native.requirement();
+        assert!(requirement.contains("pip install ziglang cargo-zigbuild"), "{requirement}");
+        assert!(requirement.contains("glibc 2.17"), "{requirement}");
+    }
+}
