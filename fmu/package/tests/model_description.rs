@@ -87,7 +87,7 @@ fn variable_names_are_the_documented_ones() {
         expected.extend((1..=6).map(|i| format!("L{i}{suffix}")));
     }
     expected.extend((1..=6).map(|i| format!("F{i}")));
-    expected.extend(["jacobian_condition", "reachable"].map(String::from));
+    expected.extend(["jacobian_condition", "reachable", "within_stroke"].map(String::from));
     expected.extend(
         ["mass", "com_x", "com_y", "com_z", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz"].map(|p| format!("platform_{p}")),
     );
@@ -131,5 +131,5 @@ fn outputs_depend_on_what_they_are_computed_from() {
     assert_eq!(deps("L3", outputs), "2 3 4 5 6 7");
     assert_eq!(deps("F6", outputs), (2..=25).map(|i| i.to_string()).collect::<Vec<_>>().join(" "));
     let initial = deps("F1", &md.model_structure.initial_unknowns);
-    assert!(initial.ends_with("52 53 54 55 56 57 58 59 60 61"), "{initial}");
+    assert!(initial.ends_with("53 54 55 56 57 58 59 60 61 62"), "{initial}");
 }
