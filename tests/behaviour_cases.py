@@ -3,6 +3,7 @@ then a failed test, not a dead test runner): `python behaviour_cases.py CASE`.""
 
 import ctypes
 import math
+import struct
 import sys
 import threading
 from ctypes import byref, c_double, c_int, c_size_t, c_void_p
@@ -251,6 +252,89 @@ def non_physical_parameters_fail_initialization_with_the_name():
     assert fmu.set(c, platform_mass=-3.0) == OK
     assert fmu.library.fmi2ExitInitializationMode(c) == ERROR
     assert "platform_mass" in fmu.log_text() and "positive" in fmu.log_text()
+
+
+@case
+def steps_that_end_beyond_finite_time_or_do_not_advance_are_errors():
+    fmu = Fmi2(FMI2)
+    c = fmu.instantiate()
+    assert fmu.library.fmi2SetupExperiment(c, 0, 0.0, 1e308, 0, 0.0) == OK
+    assert fmu.library.fmi2EnterInitializationMode(c) == OK and fmu.library.fmi2ExitInitializationMode(c) == OK
+    assert fmu.library.fmi2DoStep(c, 1e308, 1e308, 1) == ERROR
+    assert "not a finite time" in fmu.log_text(), fmu.log_text()
+    assert fmu.get(c, "time") == (OK, [1e308]), "time is unchanged"
+    assert fmu.library.fmi2DoStep(c, 1e308, 1e-3, 1) == ERROR
+    assert "time would not advance" in fmu.log_text(), fmu.log_text()
+    fmu3 = Fmi3(FMI3)
+    c3 = fmu3.instantiate()
+    assert fmu3.library.fmi3EnterInitializationMode(c3, False, 0.0, 1e308, False, 0.0) == OK
+    assert fmu3.library.fmi3ExitInitializationMode(c3) == OK
+    status, last = fmu3.do_step(c3, 1e308, 1e308)
+    assert status == ERROR and math.isfinite(last), last
+    assert fmu3.do_step(c3, 1e308, 1.0)[0] == ERROR
+
+
+def serialized(fmu, c):
+    """The bytes of the current FMU state of FMI 2 instance c."""
+    lib = fmu.library
+    state = c_void_p()
+    assert lib.fmi2GetFMUstate(c, byref(state)) == OK
+    size = c_size_t()
+    assert lib.fmi2SerializedFMUstateSize(c, state, byref(size)) == OK
+    data = (ctypes.c_char * size.value)()
+    assert lib.fmi2SerializeFMUstate(c, state, data, size) == OK
+    assert lib.fmi2FreeFMUstate(c, byref(state)) == OK
+    return bytearray(data.raw)
+
+
+@case
+def forged_or_foreign_fmu_states_are_refused():
+    fmu = Fmi2(FMI2)
+    lib = fmu.library
+    c = fmu.initialized(pitch=0.05)
+    assert lib.fmi2DoStep(c, 0.0, 1e-3, 1) == OK
+    good = serialized(fmu, c)
+    header = 4 + 16 + 16  # instance state, format, rig fingerprint; then 8 bytes per signal
+
+    def refused(data, why):
+        copy = c_void_p()
+        buffer = (ctypes.c_char * len(data)).from_buffer_copy(bytes(data))
+        assert lib.fmi2DeSerializeFMUstate(c, buffer, len(data), byref(copy)) == ERROR
+        assert why in fmu.log_text(), (why, fmu.log_text())
+        assert not copy.value
+
+    nan = bytearray(good)
+    nan[300:500] = struct.pack("<d", math.nan) * 25
+    refused(nan, "not a state of this FMU")
+    flags = bytearray(good)
+    flags[-8] = 7
+    refused(flags, "a flag byte is 7")
+    other_rig = bytearray(good)
+    other_rig[25] ^= 0xFF
+    refused(other_rig, "another rig")
+    mass = fmu.refs("platform_mass")[0]
+    negative = bytearray(good)
+    negative[header + 8 * mass:header + 8 * mass + 8] = struct.pack("<d", -1.0)
+    refused(negative, "platform_mass")
+    # A NaN input is what SetReal accepts: the restored state evaluates it and warns.
+    pitch = fmu.refs("pitch")[0]
+    bad_input = bytearray(good)
+    bad_input[header + 8 * pitch:header + 8 * pitch + 8] = struct.pack("<d", math.nan)
+    copy = c_void_p()
+    buffer = (ctypes.c_char * len(bad_input)).from_buffer_copy(bytes(bad_input))
+    assert lib.fmi2DeSerializeFMUstate(c, buffer, len(bad_input), byref(copy)) == OK
+    assert lib.fmi2SetFMUstate(c, copy) == OK
+    status, forces = fmu.get(c, *FORCES)
+    assert status == WARNING and all(math.isfinite(f) for f in forces) and not fmu.reachable(c)
+    # A state of another instance is not accepted, nor freed, by this one.
+    other = fmu.initialized()
+    foreign = c_void_p()
+    assert lib.fmi2GetFMUstate(other, byref(foreign)) == OK
+    assert lib.fmi2SetFMUstate(c, foreign) == ERROR
+    assert lib.fmi2FreeFMUstate(c, byref(foreign)) == ERROR and foreign.value
+    assert "not a state of this instance" in fmu.log_text()
+    assert lib.fmi2FreeFMUstate(other, byref(foreign)) == OK
+    assert lib.fmi2FreeFMUstate(c, byref(copy)) == OK
 
 
 # ---- state, reset, model exchange ----

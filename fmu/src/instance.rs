@@ -76,12 +76,57 @@ pub struct Instance<L: Logger> {
     /// Debug (event) messages only when on; warnings and errors always.
     pub logging_on: bool,
     pub logger: L,
+    /// The FMU states this instance allocated and has not freed: only these are accepted back,
+    /// and freeing the instance frees them.
+    snapshots: Vec<*mut Snapshot>,
+}
+
+impl<L: Logger> Drop for Instance<L> {
+    fn drop(&mut self) {
+        for snapshot in self.snapshots.drain(..) {
+            // SAFETY: made by `Box::into_raw` in `store_snapshot` and not freed (it would have
+            // left the list).
+            drop(unsafe { Box::from_raw(snapshot) });
+        }
+    }
 }
 
 impl<L: Logger> Instance<L> {
     /// A new instance (the FMU reads no resources, so their location is not kept).
     pub fn new(name: String, interface: Interface, logger: L, logging_on: bool) -> Self {
-        Instance { name, interface, state: state::INSTANTIATED, model: Model::default(), logging_on, logger }
+        Instance {
+            name,
+            interface,
+            state: state::INSTANTIATED,
+            model: Model::default(),
+            logging_on,
+            logger,
+            snapshots: Vec::new(),
+        }
+    }
+
+    /// The snapshot behind an FMU state pointer, if this instance made it and it is live.
+    fn snapshot(&self, pointer: *mut c_void) -> Option<&mut Snapshot> {
+        let pointer = pointer as *mut Snapshot;
+        // SAFETY: a pointer in the list is a live allocation of this instance.
+        self.snapshots.contains(&pointer).then(|| unsafe { &mut *pointer })
+    }
+
+    /// Stores `snapshot` in `*slot`: over the state it points to, or in a new one.
+    fn store_snapshot(&mut self, function: &str, slot: &mut *mut c_void, snapshot: Snapshot) -> Status {
+        if slot.is_null() {
+            let pointer = Box::into_raw(Box::new(snapshot));
+            self.snapshots.push(pointer);
+            *slot = pointer as *mut c_void;
+            return Status::Ok;
+        }
+        match self.snapshot(*slot) {
+            Some(existing) => {
+                *existing = snapshot;
+                Status::Ok
+            }
+            None => self.error(&format!("{function}: FMUstate is not a state of this instance")),
+        }
     }
 
     pub fn log(&self, status: Status, message: &str) {
@@ -268,12 +313,12 @@ impl<L: Logger> Instance<L> {
     ///
     /// # Safety
     /// The pointers are NULL or what the FMI functions pass: valid for the access named.
-    pub unsafe fn save_state(&self, function: &str, slot: *mut *mut c_void) -> Status {
+    pub unsafe fn save_state(&mut self, function: &str, slot: *mut *mut c_void) -> Status {
         let Some(slot) = (unsafe { slot.as_mut() }) else {
             return self.error(&format!("{function}: FMUstate is NULL"));
         };
-        store_snapshot(slot, Snapshot { state: self.state, model: self.model });
-        Status::Ok
+        let snapshot = Snapshot { state: self.state, model: self.model };
+        self.store_snapshot(function, slot, snapshot)
     }
 
     /// `*SetFMUstate`.
@@ -281,8 +326,11 @@ impl<L: Logger> Instance<L> {
     /// # Safety
     /// The pointers are NULL or what the FMI functions pass: valid for the access named.
     pub unsafe fn restore_state(&mut self, function: &str, saved: *mut c_void) -> Status {
-        match unsafe { (saved as *const Snapshot).as_ref() } {
-            None => self.error(&format!("{function}: FMUstate is NULL")),
+        if saved.is_null() {
+            return self.error(&format!("{function}: FMUstate is NULL"));
+        }
+        match self.snapshot(saved).copied() {
+            None => self.error(&format!("{function}: FMUstate is not a state of this instance")),
             Some(snapshot) => {
                 self.state = snapshot.state;
                 self.model = snapshot.model;
@@ -295,14 +343,21 @@ impl<L: Logger> Instance<L> {
     ///
     /// # Safety
     /// The pointers are NULL or what the FMI functions pass: valid for the access named.
-    pub unsafe fn free_state(&self, function: &str, slot: *mut *mut c_void) -> Status {
+    pub unsafe fn free_state(&mut self, function: &str, slot: *mut *mut c_void) -> Status {
         let Some(slot) = (unsafe { slot.as_mut() }) else {
             return self.error(&format!("{function}: FMUstate is NULL"));
         };
-        if !slot.is_null() {
-            drop(unsafe { Box::from_raw(*slot as *mut Snapshot) });
-            *slot = std::ptr::null_mut();
+        if slot.is_null() {
+            return Status::Ok;
         }
+        let pointer = *slot as *mut Snapshot;
+        let Some(at) = self.snapshots.iter().position(|&p| p == pointer) else {
+            return self.error(&format!("{function}: FMUstate is not a state of this instance"));
+        };
+        self.snapshots.swap_remove(at);
+        // SAFETY: it was in the list, so it is a live allocation of this instance.
+        drop(unsafe { Box::from_raw(pointer) });
+        *slot = std::ptr::null_mut();
         Status::Ok
     }
 
@@ -325,8 +380,11 @@ impl<L: Logger> Instance<L> {
     /// # Safety
     /// The pointers are NULL or what the FMI functions pass: valid for the access named.
     pub unsafe fn serialize_state(&self, function: &str, saved: *mut c_void, bytes: *mut u8, size: usize) -> Status {
-        let Some(snapshot) = (unsafe { (saved as *const Snapshot).as_ref() }) else {
+        if saved.is_null() {
             return self.error(&format!("{function}: FMUstate is NULL"));
+        }
+        let Some(snapshot) = self.snapshot(saved).copied() else {
+            return self.error(&format!("{function}: FMUstate is not a state of this instance"));
         };
         if size != Snapshot::SERIALIZED_SIZE {
             return self.error(&format!("{function}: size is {size}, must be {}", Snapshot::SERIALIZED_SIZE));
@@ -345,7 +403,7 @@ impl<L: Logger> Instance<L> {
     /// # Safety
     /// The pointers are NULL or what the FMI functions pass: valid for the access named.
     pub unsafe fn deserialize_state(
-        &self,
+        &mut self,
         function: &str,
         bytes: *const u8,
         size: usize,
@@ -355,21 +413,14 @@ impl<L: Logger> Instance<L> {
             Ok(data) => data,
             Err(name) => return self.error(&format!("{function}: {name} is NULL")),
         };
-        let Some(snapshot) = Snapshot::from_bytes(data) else {
-            return self.error(&format!("{function}: the bytes are not a state of this FMU"));
+        let snapshot = match Snapshot::from_bytes(data) {
+            Ok(snapshot) => snapshot,
+            Err(why) => return self.error(&format!("{function}: not a state of this FMU: {why}")),
         };
         let Some(slot) = (unsafe { slot.as_mut() }) else {
             return self.error(&format!("{function}: FMUstate is NULL"));
         };
-        store_snapshot(slot, snapshot);
-        Status::Ok
-    }
-}
-
-fn store_snapshot(slot: &mut *mut c_void, snapshot: Snapshot) {
-    match unsafe { (*slot as *mut Snapshot).as_mut() } {
-        Some(existing) => *existing = snapshot,
-        None => *slot = Box::into_raw(Box::new(snapshot)) as *mut c_void,
+        self.store_snapshot(function, slot, snapshot)
     }
 }
 
@@ -472,6 +523,16 @@ pub fn do_step<L: Logger>(instance: &mut Instance<L>, function: &str, current: f
         return instance
             .error(&format!("{function}: the communication step size must be positive and finite, got {step}"));
     }
+    let end = current + step;
+    if !end.is_finite() {
+        return instance
+            .error(&format!("{function}: the step from {current} by {step} ends at {end}, not a finite time"));
+    }
+    if end <= current {
+        return instance.error(&format!(
+            "{function}: the step size {step} is below the resolution of the time {current}: time would not advance"
+        ));
+    }
     let time = instance.model.time();
     let in_sync = (current - time).abs() <= 1e-9 * time.abs().max(1.0);
     if !in_sync {
@@ -479,7 +540,7 @@ pub fn do_step<L: Logger>(instance: &mut Instance<L>, function: &str, current: f
             "{function}: the communication point {current} is not the FMU's time {time} (steps out of sync)"
         ));
     }
-    instance.model.set_time(current + step);
+    instance.model.set_time(end);
     instance.evaluate(function)
 }
 
@@ -504,14 +565,20 @@ impl Snapshot {
         bytes
     }
 
-    pub fn from_bytes(bytes: &[u8]) -> Option<Snapshot> {
+    /// A state from its bytes, checked as values set through the API are; why not, otherwise.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Snapshot, String> {
         if bytes.len() != Self::SERIALIZED_SIZE {
-            return None;
+            return Err(format!("{} bytes, a state has {}", bytes.len(), Self::SERIALIZED_SIZE));
         }
-        let state = u32::from_le_bytes(bytes[..4].try_into().ok()?);
+        let state = u32::from_le_bytes(bytes[..4].try_into().expect("four bytes"));
         if state & state::ANY == 0 || state.count_ones() != 1 {
-            return None;
+            return Err(format!("unknown instance state {state:#x}"));
         }
-        Some(Snapshot { state, model: Model::from_bytes(&bytes[4..])? })
+        let model = Model::from_bytes(&bytes[4..])?;
+        // Past initialization the parameters were checked; a state claiming so must pass too.
+        if state & (state::INSTANTIATED | state::INITIALIZATION_MODE) == 0 {
+            model.check_parameters()?;
+        }
+        Ok(Snapshot { state, model })
     }
 }

@@ -196,6 +196,7 @@ impl Model {
     pub fn serialize(&self) -> Vec<u8> {
         let mut bytes = Vec::with_capacity(Self::SERIALIZED_SIZE);
         bytes.extend_from_slice(Self::MAGIC);
+        bytes.extend_from_slice(&psu6_equations::FINGERPRINT.to_le_bytes());
         for v in &self.values {
             bytes.extend_from_slice(&v.to_le_bytes());
         }
@@ -205,19 +206,34 @@ impl Model {
         bytes
     }
 
-    pub fn from_bytes(bytes: &[u8]) -> Option<Model> {
-        if bytes.len() != Self::SERIALIZED_SIZE || !bytes.starts_with(Self::MAGIC) {
-            return None;
+    /// The model of serialized bytes, checked: this FMU's format and rig, finite numbers (inputs
+    /// may be anything `SetReal` accepts), flags that are flags. The outputs are evaluated again
+    /// before they are read, so a state cannot claim results its inputs do not give.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Model, String> {
+        let Some(rest) = bytes.strip_prefix(Self::MAGIC) else {
+            return Err("not this FMU's state format (version)".into());
+        };
+        let (fingerprint, rest) = rest.split_at(16);
+        if fingerprint != psu6_equations::FINGERPRINT.to_le_bytes() {
+            return Err(format!("serialized by an FMU of another rig, not `{}`", psu6_equations::RIG_NAME));
         }
-        let (floats, flags) = bytes[Self::MAGIC.len()..].split_at(8 * rigid::SIGNALS);
+        let (floats, flags) = rest.split_at(8 * rigid::SIGNALS);
         let mut values = [0.0; rigid::SIGNALS];
-        for (v, chunk) in values.iter_mut().zip(floats.chunks_exact(8)) {
+        for (index, (v, chunk)) in values.iter_mut().zip(floats.chunks_exact(8)).enumerate() {
             *v = f64::from_le_bytes(chunk.try_into().expect("eight bytes"));
+            if !v.is_finite() && !rigid::INPUTS.contains(&index) {
+                let name = TABLE.name(index).expect("a signal");
+                return Err(format!("{name} is {v}"));
+            }
+        }
+        if let Some(flag) = flags.iter().find(|&&f| f > 1) {
+            return Err(format!("a flag byte is {flag}, not 0 or 1"));
         }
         let outside_stroke = std::array::from_fn(|i| flags[2 + i] == 1);
-        Some(Model { values, reachable: flags[0] == 1, dirty: flags[1] == 1, outside_stroke })
+        Ok(Model { values, reachable: flags[0] == 1, dirty: true, outside_stroke })
     }
 
-    const MAGIC: &'static [u8] = b"psu6-fmu-state-3";
-    pub const SERIALIZED_SIZE: usize = 16 + 8 * rigid::SIGNALS + 2 + 6;
+    const MAGIC: &'static [u8] = b"psu6-fmu-state-4";
+    /// Magic, rig fingerprint, values, flags (reachable, dirty, six outside-stroke).
+    pub const SERIALIZED_SIZE: usize = 16 + 16 + 8 * rigid::SIGNALS + 2 + 6;
 }
