@@ -106,10 +106,10 @@ impl<L: Logger> Instance<L> {
     }
 
     /// The snapshot behind an FMU state pointer, if this instance made it and it is live.
-    fn snapshot(&self, pointer: *mut c_void) -> Option<&mut Snapshot> {
+    fn snapshot(&self, pointer: *mut c_void) -> Option<Snapshot> {
         let pointer = pointer as *mut Snapshot;
         // SAFETY: a pointer in the list is a live allocation of this instance.
-        self.snapshots.contains(&pointer).then(|| unsafe { &mut *pointer })
+        self.snapshots.contains(&pointer).then(|| unsafe { *pointer })
     }
 
     /// Stores `snapshot` in `*slot`: over the state it points to, or in a new one.
@@ -120,13 +120,13 @@ impl<L: Logger> Instance<L> {
             *slot = pointer as *mut c_void;
             return Status::Ok;
         }
-        match self.snapshot(*slot) {
-            Some(existing) => {
-                *existing = snapshot;
-                Status::Ok
-            }
-            None => self.error(&format!("{function}: FMUstate is not a state of this instance")),
+        let pointer = *slot as *mut Snapshot;
+        if !self.snapshots.contains(&pointer) {
+            return self.error(&format!("{function}: FMUstate is not a state of this instance"));
         }
+        // SAFETY: in the list, so a live allocation of this instance.
+        unsafe { *pointer = snapshot };
+        Status::Ok
     }
 
     pub fn log(&self, status: Status, message: &str) {
@@ -329,7 +329,7 @@ impl<L: Logger> Instance<L> {
         if saved.is_null() {
             return self.error(&format!("{function}: FMUstate is NULL"));
         }
-        match self.snapshot(saved).copied() {
+        match self.snapshot(saved) {
             None => self.error(&format!("{function}: FMUstate is not a state of this instance")),
             Some(snapshot) => {
                 self.state = snapshot.state;
@@ -383,7 +383,7 @@ impl<L: Logger> Instance<L> {
         if saved.is_null() {
             return self.error(&format!("{function}: FMUstate is NULL"));
         }
-        let Some(snapshot) = self.snapshot(saved).copied() else {
+        let Some(snapshot) = self.snapshot(saved) else {
             return self.error(&format!("{function}: FMUstate is not a state of this instance"));
         };
         if size != Snapshot::SERIALIZED_SIZE {
