@@ -238,6 +238,27 @@ def leaving_the_stroke_clears_within_stroke_and_is_logged_once_per_excursion():
 
 
 @case
+def poses_beyond_max_jacobian_condition_warn_like_singular_ones():
+    fmu = Fmi2(FMI2)
+    _, (condition,) = fmu.get(fmu.initialized(pitch=0.1, z=0.05), "jacobian_condition")
+    assert 1.0 < condition < 1e6
+
+    def exit_with(largest):
+        c = fmu.instantiate()
+        assert fmu.library.fmi2EnterInitializationMode(c) == OK
+        assert fmu.set(c, pitch=0.1, z=0.05, max_jacobian_condition=largest) == OK
+        return c, fmu.library.fmi2ExitInitializationMode(c)
+
+    c, status = exit_with(condition * (1 + 1e-9))
+    assert status == OK and fmu.reachable(c)
+    c, status = exit_with(condition * (1 - 1e-9))
+    assert status == WARNING and not fmu.reachable(c)
+    assert "exceeds max_jacobian_condition" in fmu.log_text(), fmu.log_text()
+    _, status = exit_with(0.5)
+    assert status == ERROR and "max_jacobian_condition: must be finite and at least 1" in fmu.log_text()
+
+
+@case
 def finite_inputs_that_overflow_the_outputs_warn():
     for fmu in (Fmi2(FMI2), Fmi3(FMI3)):
         c = fmu.initialized()

@@ -55,6 +55,7 @@ impl Default for Model {
     fn default() -> Self {
         let mut values = [0.0; rigid::SIGNALS];
         TABLE.write(&mut values, Key::Platform, &psu6_equations::PLATFORM_DEFAULT);
+        values[rigid::MAX_JACOBIAN_CONDITION] = psu6_model::kinematics::DEFAULT_MAX_JACOBIAN_CONDITION;
         Model { values, reachable: false, outside_stroke: [false; 6], dirty: true }
     }
 }
@@ -104,6 +105,13 @@ impl Model {
         let Solution { s, s_dot, s_ddot, jacobian, forces } =
             psu6_equations::evaluate(&q, &q_dot, &q_ddot, &load, &platform).map_err(|e| describe(&e))?;
         let condition = [condition_number(&jacobian)];
+        let largest = self.values[rigid::MAX_JACOBIAN_CONDITION];
+        if condition[0].is_nan() || condition[0] > largest {
+            return Err(format!(
+                "the Jacobian condition number {:.4e} exceeds max_jacobian_condition = {largest:e}: the pose is too near a singularity",
+                condition[0]
+            ));
+        }
         let outputs: [&[f64]; 5] = [&s, &s_dot, &s_ddot, &forces, &condition];
         // Finite inputs can still overflow (rates of 1e200, say): never report that as valid.
         for (key, group) in OUTPUTS.iter().zip(outputs) {
@@ -141,8 +149,12 @@ impl Model {
         notice.map(|text| format!("{} within_stroke is false", text))
     }
 
-    /// Checks the platform parameters before leaving initialization.
+    /// Checks the parameters before leaving initialization.
     pub fn check_parameters(&self) -> Result<(), String> {
+        let largest = self.values[rigid::MAX_JACOBIAN_CONDITION];
+        if !(largest >= 1.0 && largest.is_finite()) {
+            return Err(format!("max_jacobian_condition: must be finite and at least 1, found {largest}"));
+        }
         let platform = PlatformInertia::from_values(&TABLE.read(&self.values, Key::Platform));
         platform.validate().map_err(|(key, message)| {
             let names = TABLE.names(Key::Platform);

@@ -12,6 +12,19 @@ use serde::Deserialize;
 
 use crate::kinematics::{self, ChainPosition};
 
+/// The largest magnitude of any number in a geometry or platform (SI units). Far beyond any
+/// wind-tunnel rig, and small enough that the dynamics (products of up to four such numbers)
+/// cannot overflow.
+pub const MAX_MAGNITUDE: f64 = 1e6;
+
+/// The longest rig name: it names files and the FMU's C model identifier.
+pub const MAX_NAME_LENGTH: usize = 64;
+
+/// Finite and within [`MAX_MAGNITUDE`].
+fn usable(value: f64) -> bool {
+    value.abs() <= MAX_MAGNITUDE
+}
+
 /// Strut-to-rail angles closer than this to perpendicular make the Jacobian near-singular.
 pub const MIN_STRUT_RAIL_ANGLE_DEG: f64 = 5.0;
 
@@ -158,8 +171,12 @@ impl Checker<'_> {
         }
     }
 
+    /// Finite and within [`MAX_MAGNITUDE`].
     fn finite(&self, key: &str, values: &[f64]) -> Result<(), GeometryError> {
-        match values.iter().find(|v| !v.is_finite()) {
+        match values.iter().find(|v| !usable(**v)) {
+            Some(v) if v.is_finite() => {
+                Err(self.error(key, format!("must be at most {MAX_MAGNITUDE:e} in magnitude (SI units), found {v:e}")))
+            }
             Some(v) => Err(self.error(key, format!("must be finite, found {v}"))),
             None => Ok(()),
         }
@@ -191,13 +208,12 @@ impl Rig {
     /// Parses and validates geometry text; `file` is only used in messages.
     pub fn from_toml_str(text: &str, file: impl AsRef<Path>) -> Result<Rig, GeometryError> {
         let file = file.as_ref();
-        let raw: GeometryFile = toml::from_str(text).map_err(|e| GeometryError {
-            file: file.to_path_buf(),
-            key: String::new(),
-            chain: None,
-            // toml's message carries the line, column and a snippet.
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let error = |key: String, chain, message| GeometryError { file: file.to_path_buf(), key, chain, message };
+        let syntax = |e: toml::de::Error| error(String::new(), None, short_message(text, &e));
+        let table: toml::Table = text.parse().map_err(syntax)?;
+        check_shapes(&table).map_err(|(key, chain, message)| error(key, chain, message))?;
+        // From the text again, not the table: the spans give the line of a misspelt key.
+        let raw: GeometryFile = toml::from_str(text).map_err(syntax)?;
         validate(raw, file)
     }
 
@@ -205,6 +221,97 @@ impl Rig {
     pub fn wind_tunnel() -> Rig {
         Rig::from_toml_str(DEFAULT_GEOMETRY, DEFAULT_GEOMETRY_PATH).expect("the shipped default geometry is valid")
     }
+}
+
+/// A parser message on one line, with where it is and at most a few hundred characters: a
+/// 50 MB one-line file must not come back as a 100 MB message.
+fn short_message(text: &str, error: &toml::de::Error) -> String {
+    const LONGEST: usize = 300;
+    let mut message: String = error.message().split_whitespace().collect::<Vec<_>>().join(" ");
+    if message.chars().count() > LONGEST {
+        message = message.chars().take(LONGEST).collect::<String>() + "…";
+    }
+    match error.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            format!("line {line}, column {column}: {message}")
+        }
+        None => message,
+    }
+}
+
+/// The shapes serde would bend: a table written as an array (read by position) and arrays of
+/// the wrong length (cut to size). `(key, chain, message)` of the first wrong one.
+fn check_shapes(table: &toml::Table) -> Result<(), (String, Option<usize>, String)> {
+    let kind = |v: &toml::Value| match v {
+        toml::Value::Array(items) => format!("an array of {}", items.len()),
+        toml::Value::Table(_) => "a table".to_string(),
+        other => format!("a {}", other.type_str()),
+    };
+    let numbers = |key: &str, chain: Option<usize>, value: Option<&toml::Value>, len: usize| match value {
+        None => Ok(()),
+        Some(toml::Value::Array(items))
+            if items.len() == len && items.iter().all(|i| i.is_float() || i.is_integer()) =>
+        {
+            Ok(())
+        }
+        Some(other) => Err((key.to_string(), chain, format!("must be {len} numbers, found {}", kind(other)))),
+    };
+    let section = |name: &str| -> Result<Option<&toml::Table>, (String, Option<usize>, String)> {
+        match table.get(name) {
+            None => Ok(None),
+            Some(toml::Value::Table(t)) => Ok(Some(t)),
+            Some(other) => Err((name.to_string(), None, format!("must be a table ([{name}]), found {}", kind(other)))),
+        }
+    };
+    numbers("gravity", None, table.get("gravity"), 3)?;
+    for name in ["slider", "strut"] {
+        section(name)?;
+    }
+    if let Some(home) = section("home")? {
+        numbers("home.position", None, home.get("position"), 3)?;
+    }
+    if let Some(platform) = section("platform")? {
+        numbers("platform.com", None, platform.get("com"), 3)?;
+        match platform.get("inertia") {
+            Some(toml::Value::Array(rows)) if rows.len() == 3 => {
+                for row in rows {
+                    numbers("platform.inertia", None, Some(row), 3)?;
+                }
+            }
+            None => {}
+            Some(other) => {
+                return Err((
+                    "platform.inertia".into(),
+                    None,
+                    format!("must be 3 rows of 3 numbers, found {}", kind(other)),
+                ))
+            }
+        }
+    }
+    match table.get("chain") {
+        None => {}
+        Some(toml::Value::Array(chains)) => {
+            for (index, chain) in chains.iter().enumerate() {
+                let number = Some(index + 1);
+                let toml::Value::Table(chain) = chain else {
+                    return Err((
+                        "chain".into(),
+                        number,
+                        format!("must be a table ([[chain]]), found {}", kind(chain)),
+                    ));
+                };
+                for key in ["rail_point", "rail_direction", "joint"] {
+                    numbers(key, number, chain.get(key), 3)?;
+                }
+                numbers("stroke", number, chain.get("stroke"), 2)?;
+            }
+        }
+        Some(other) => return Err(("chain".into(), None, format!("must be [[chain]] tables, found {}", kind(other)))),
+    }
+    Ok(())
 }
 
 /// Path of the default geometry file, relative to the workspace root.
@@ -216,6 +323,13 @@ fn validate(raw: GeometryFile, file: &Path) -> Result<Rig, GeometryError> {
     let mut check = Checker { file, chain: None };
     let is_identifier = raw.name.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
         && raw.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if raw.name.len() > MAX_NAME_LENGTH {
+        let start: String = raw.name.chars().take(24).collect();
+        return Err(check.error(
+            "name",
+            format!("must be at most {MAX_NAME_LENGTH} characters, found {} (\"{start}…\")", raw.name.len()),
+        ));
+    }
     if !is_identifier {
         // The name becomes a file name and the FMU's C model identifier.
         return Err(check.error("name", format!("must be a C identifier (letters, digits, _), found {:?}", raw.name)));
@@ -266,8 +380,22 @@ fn validate(raw: GeometryFile, file: &Path) -> Result<Rig, GeometryError> {
         check.chain = Some(index + 1);
         check_home_pose(chain, home, length, &check)?;
     }
+    check.chain = None;
 
-    Ok(Rig { name: raw.name, gravity: Vector3::from(raw.gravity), home, platform, slider_mass, strut, chains })
+    let rig = Rig { name: raw.name, gravity: Vector3::from(raw.gravity), home, platform, slider_mass, strut, chains };
+    // Regular at home, or an FMU singular everywhere near it (two chains alike, say).
+    let condition =
+        rig.jacobian(&nalgebra::Vector6::zeros()).map_or(f64::INFINITY, |j| kinematics::condition_number(&j));
+    if condition.is_nan() || condition > kinematics::DEFAULT_MAX_JACOBIAN_CONDITION {
+        return Err(check.error(
+            "chain",
+            format!(
+                "the home pose is singular: Jacobian condition number {condition:.3e} above {:e} (are two chains alike?)",
+                kinematics::DEFAULT_MAX_JACOBIAN_CONDITION
+            ),
+        ));
+    }
+    Ok(rig)
 }
 
 fn validate_chain(table: &ChainTable, check: &Checker) -> Result<Chain, GeometryError> {
@@ -347,16 +475,17 @@ impl PlatformInertia {
 
     /// Physical plausibility; on failure the offending key (`mass`, `inertia`) and a message.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
-        if !(self.mass.is_finite() && self.mass > 0.0) {
+        let bound = |what: &'static str, values: &[f64]| match values.iter().find(|v| !usable(**v)) {
+            Some(v) => Err((what, format!("must be finite and at most {MAX_MAGNITUDE:e} in magnitude, found {v:e}"))),
+            None => Ok(()),
+        };
+        bound("mass", &[self.mass])?;
+        if self.mass <= 0.0 {
             return Err(("mass", format!("must be positive, found {}", self.mass)));
         }
-        if !self.com.iter().all(|v| v.is_finite()) {
-            return Err(("com", "must be finite".to_string()));
-        }
+        bound("com", self.com.as_slice())?;
         let inertia = &self.inertia;
-        if !inertia.iter().all(|v| v.is_finite()) {
-            return Err(("inertia", "must be finite".to_string()));
-        }
+        bound("inertia", inertia.as_slice())?;
         let scale = inertia.amax().max(f64::MIN_POSITIVE);
         let asymmetry = (inertia - inertia.transpose()).amax();
         if asymmetry > 1e-12 * scale {

@@ -196,9 +196,23 @@ impl RigKinematics {
 }
 
 /// 2-norm condition number σ_max/σ_min of a Jacobian (infinite when singular).
+/// The default largest Jacobian condition number the FMUs accept (parameter
+/// `max_jacobian_condition`). Over 20,000 sampled poses of the default rig's workspace the
+/// condition stays below 21 (11.2 at home); 1e6 lets through every pose a test would use and
+/// stops the ones so near a singularity that the forces mean nothing (|F| ~ 1e6 × nominal).
+pub const DEFAULT_MAX_JACOBIAN_CONDITION: f64 = 1e6;
+
+/// The 2-norm condition number; infinite for a matrix that is singular, not finite or whose
+/// SVD does not converge (a bounded number of iterations: no hang on any input).
 pub fn condition_number(jacobian: &Matrix6<f64>) -> f64 {
-    let singular = jacobian.singular_values();
-    singular.max() / singular.min()
+    if !jacobian.iter().all(|v| v.is_finite()) {
+        return f64::INFINITY;
+    }
+    // nalgebra's own tolerance for `singular_values`, with an iteration limit.
+    match nalgebra::SVD::try_new(*jacobian, false, false, 5.0 * f64::EPSILON, 1000) {
+        Some(svd) => svd.singular_values.max() / svd.singular_values.min(),
+        None => f64::INFINITY,
+    }
 }
 
 /// Influence coefficients of a point fixed to the platform at `r` = R·(body vector) from O0:

@@ -138,6 +138,7 @@ pub enum Key {
     Reachable,
     WithinStroke,
     Platform,
+    MaxJacobianCondition,
 }
 
 /// Who the members of a group are.
@@ -386,7 +387,8 @@ pub mod rigid {
     use super::{Group, Key, Kind, Listed, Members, Quantity, Role, Table};
 
     const MOTION: &[Key] = &[Key::Pose, Key::PoseRate, Key::PoseAcceleration];
-    const EVERYTHING: &[Key] = &[Key::Pose, Key::PoseRate, Key::PoseAcceleration, Key::Load, Key::Platform];
+    const EVERYTHING: &[Key] =
+        &[Key::Pose, Key::PoseRate, Key::PoseAcceleration, Key::Load, Key::Platform, Key::MaxJacobianCondition];
 
     /// In [`crate::PlatformInertia::values`] order.
     pub const PLATFORM: &[Listed] = &[
@@ -502,7 +504,22 @@ pub mod rigid {
             depends_on: &[Key::Pose],
         },
         group(Key::Platform, Members::Listed(PLATFORM), Role::Parameter, Quantity::Mass, "{}", &[]),
+        group(
+            Key::MaxJacobianCondition,
+            Members::Listed(MAX_CONDITION),
+            Role::Parameter,
+            Quantity::Dimensionless,
+            "{}",
+            &[],
+        ),
     ]);
+
+    const MAX_CONDITION: &[Listed] = &[Listed {
+        name: "max_jacobian_condition",
+        quantity: Quantity::Dimensionless,
+        description: "largest Jacobian condition number accepted: beyond it the pose counts as singular (Warning, reachable false)",
+        min: Some(1.0),
+    }];
 
     pub const TIME: usize = TABLE.index(Key::Time);
     pub const POSE: usize = TABLE.range(Key::Pose).start;
@@ -513,6 +530,7 @@ pub mod rigid {
     pub const REACHABLE: usize = TABLE.index(Key::Reachable);
     pub const WITHIN_STROKE: usize = TABLE.index(Key::WithinStroke);
     pub const PLATFORM_PARAMETERS: std::ops::Range<usize> = TABLE.range(Key::Platform);
+    pub const MAX_JACOBIAN_CONDITION: usize = TABLE.index(Key::MaxJacobianCondition);
     pub const SIGNALS: usize = TABLE.len();
 
     /// The number of inputs.
@@ -575,7 +593,7 @@ mod tests {
     fn the_rigid_table_has_the_fmus_names_in_order() {
         let t = rigid::TABLE;
         let names: Vec<String> = t.signals().into_iter().map(|s| s.name).collect();
-        assert_eq!(names.len(), 62);
+        assert_eq!(names.len(), 63);
         assert_eq!(&names[..8], ["time", "x", "y", "z", "roll", "pitch", "yaw", "x_dot"]);
         assert_eq!(names[19], "load_Fx");
         assert_eq!(names[24], "load_Mz");
@@ -586,7 +604,8 @@ mod tests {
         assert_eq!(names[rigid::WITHIN_STROKE], "within_stroke");
         assert_eq!(names[61], "platform_Iyz");
         assert_eq!(t.find("pitch_ddot"), Some(17));
-        assert_eq!(t.name(62), None);
+        assert_eq!(names[62], "max_jacobian_condition");
+        assert_eq!(t.name(63), None);
     }
 
     #[test]

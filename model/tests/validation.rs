@@ -188,3 +188,69 @@ fn a_missing_file_is_named() {
     let error = Rig::from_file("/nonexistent/rig.toml").unwrap_err();
     assert_mentions(&error.to_string(), &["/nonexistent/rig.toml", "cannot read"]);
 }
+
+#[test]
+fn numbers_beyond_a_usable_magnitude_are_rejected_before_any_arithmetic() {
+    let message = load_edited(|t| {
+        chain(t, 2).insert("rail_direction".into(), floats(&[1e200, 0.0, 0.0]));
+    });
+    assert_mentions(&message, &["chain 2", "`rail_direction`", "at most 1e6 in magnitude", "1e200"]);
+    let message = load_edited(|t| set(t, "platform.mass", Value::Float(1e308)));
+    assert_mentions(&message, &["`platform.mass`", "at most 1e6"]);
+    let message = load_edited(|t| {
+        t.insert("gravity".into(), floats(&[0.0, 0.0, -1e308]));
+    });
+    assert_mentions(&message, &["`gravity`", "at most 1e6"]);
+}
+
+#[test]
+fn wrong_shapes_are_errors_naming_the_key() {
+    let cases: [(&str, &str, &[&str]); 3] = [
+        (
+            "joint = [0.30, 0.06, 0.0]",
+            "joint = [0.3, 0.06, 0.0, 12345.0, \"junk\"]",
+            &["chain 1", "`joint`", "3 numbers, found an array of 5"],
+        ),
+        (
+            "position = [0.0, 0.0, 1.0]",
+            "position = [[0, 0, 1], \"junk\"]",
+            &["`home.position`", "3 numbers, found an array of 2"],
+        ),
+        ("stroke = [0.6, 1.3]", "stroke = [0.6]", &["chain 1", "`stroke`", "2 numbers, found an array of 1"]),
+    ];
+    for (from, to, expected) in cases {
+        assert!(DEFAULT_GEOMETRY.contains(from), "{from:?} is in the default file");
+        let message = load_text(&DEFAULT_GEOMETRY.replacen(from, to, 1));
+        assert_mentions(&message, expected);
+    }
+    let message = load_edited(|t| {
+        t.insert(
+            "slider".into(),
+            Value::Array(vec![Value::Float(1.0), Value::String("x".into()), Value::Boolean(true)]),
+        );
+    });
+    assert_mentions(&message, &["`slider`", "must be a table", "found an array of 3"]);
+}
+
+#[test]
+fn a_singular_home_pose_is_rejected() {
+    // Chain 4 made equal to chain 1: two equal rows of the Jacobian everywhere.
+    let message = load_edited(|t| {
+        let first = chain(t, 1).clone();
+        *chain(t, 4) = first;
+    });
+    assert_mentions(&message, &["`chain`", "home pose is singular", "two chains alike"]);
+}
+
+#[test]
+fn long_names_and_long_lines_give_short_messages() {
+    let message = load_edited(|t| {
+        t.insert("name".into(), Value::String("r".repeat(300)));
+    });
+    assert_mentions(&message, &["`name`", "at most 64 characters, found 300"]);
+    assert!(message.len() < 300, "{message}");
+    let long_line = format!("name = \"{}\n", "x".repeat(1_000_000));
+    let message = load_text(&long_line);
+    assert!(message.len() < 1000 && !message.contains('\n'), "{} bytes", message.len());
+    assert_mentions(&message, &["line 1, column"]);
+}

@@ -45,6 +45,9 @@ struct MotionArgs {
     /// Duration of the built-in motions, s, sampled every 1 ms [default: 2].
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
+    /// The most samples a built-in motion may have (they are all held in memory).
+    #[arg(long, default_value_t = simulate::MAX_SAMPLES)]
+    max_samples: usize,
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
@@ -114,7 +117,7 @@ impl MotionArgs {
             MotionLaw::File(path) => path.display().to_string(),
             _ => self.motion.clone(),
         };
-        Ok((name, Samples::from_law(&law, self.duration.unwrap_or(2.0))?))
+        Ok((name, Samples::from_law(&law, self.duration.unwrap_or(2.0), self.max_samples)?))
     }
 }
 

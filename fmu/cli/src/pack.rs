@@ -65,7 +65,7 @@ pub fn describe(rig: &Rig) -> description::Rig {
     description::Rig {
         name: rig.name.clone(),
         guid: psu6_fmu_package::facts::guid(psu6_model::fingerprint(rig)),
-        parameter_starts: rig.platform.values(),
+        parameter_starts: [&rig.platform.values()[..], &[psu6_model::kinematics::DEFAULT_MAX_JACOBIAN_CONDITION]].concat(),
         description: format!(
             "6-PSU wind-tunnel manipulator {}: slider positions and driving forces from the platform pose, by generated closed-form Lagrange equations",
             rig.name

@@ -34,10 +34,21 @@ pub struct Samples {
     pub inputs: Vec<[f64; INPUT_COUNT]>,
 }
 
+/// The default bound on the samples of a built-in motion: 1000 s at 1 ms, about 200 MB held.
+pub const MAX_SAMPLES: usize = 1_000_000;
+
 impl Samples {
-    pub fn from_law(law: &MotionLaw, duration: f64) -> Result<Samples, String> {
+    /// The samples of a built-in law (at most `max_samples`) or of a CSV file.
+    pub fn from_law(law: &MotionLaw, duration: f64, max_samples: usize) -> Result<Samples, String> {
         if !(duration > 0.0 && duration.is_finite()) {
             return Err(format!("the duration must be positive, got {duration} s"));
+        }
+        let samples = (duration / STEP).round() + 1.0;
+        if samples > max_samples as f64 {
+            return Err(format!(
+                "{duration} s at {STEP} s steps is {samples:.0} samples, more than the limit of {max_samples}: \
+                 shorten --duration or raise the limit with --max-samples"
+            ));
         }
         /// A law's motion at (amplitude in degrees, frequency, time).
         type Law = fn(f64, f64, f64) -> psu6_model::Motion;
@@ -161,9 +172,16 @@ pub fn run_native(samples: &Samples) -> Result<Vec<Row>, String> {
         .zip(&samples.inputs)
         .map(|(t, u)| {
             let [q, q_dot, q_ddot, load] = evaluate_arguments(u);
-            psu6_equations::evaluate(&q, &q_dot, &q_ddot, &load, &platform)
-                .map(|r| Row { s: r.s, s_dot: r.s_dot, s_ddot: r.s_ddot, forces: r.forces })
-                .map_err(|e| format!("t = {}: {e}", psu6_model::display_time(*t)))
+            let at = |e: &dyn std::fmt::Display| format!("t = {}: {e}", psu6_model::display_time(*t));
+            let r = psu6_equations::evaluate(&q, &q_dot, &q_ddot, &load, &platform).map_err(|e| at(&e))?;
+            // Finite inputs can still overflow (accelerations of 1e308, say).
+            let groups = [("L", "", &r.s), ("L", "_dot", &r.s_dot), ("L", "_ddot", &r.s_ddot), ("F", "", &r.forces)];
+            for (name, suffix, values) in groups {
+                if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                    return Err(at(&format!("{name}{}{suffix} = {}: the inputs are too large", i + 1, values[i])));
+                }
+            }
+            Ok(Row { s: r.s, s_dot: r.s_dot, s_ddot: r.s_ddot, forces: r.forces })
         })
         .collect()
 }

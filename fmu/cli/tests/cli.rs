@@ -259,6 +259,21 @@ fn outside_a_checkout_check_works_and_fmu_says_what_it_needs() {
 }
 
 #[test]
+fn unbounded_work_and_overflowing_results_are_errors_not_hangs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let long = psu6(&["simulate", "--duration", "1e5", "--out", out]);
+    assert!(!long.status.success());
+    assert!(stderr(&long)
+        .contains("more than the limit of 1000000: shorten --duration or raise the limit with --max-samples"));
+    let huge = dir.path().join("huge.csv");
+    std::fs::write(&huge, "time,pitch_ddot\n0,1e308\n0.001,1e308\n").unwrap();
+    let output = psu6(&["simulate", "--motion", huge.to_str().unwrap(), "--out", out]);
+    assert!(!output.status.success());
+    assert!(stderr(&output).contains("t = 0 s: F1 = NaN: the inputs are too large"), "{}", stderr(&output));
+}
+
+#[test]
 fn a_one_sample_motion_is_a_clear_error_for_the_plots() {
     let dir = tempfile::tempdir().unwrap();
     let motion = dir.path().join("one.csv");

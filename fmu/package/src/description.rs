@@ -14,8 +14,8 @@ pub struct Rig {
     pub name: String,
     /// From `psu6_fmu::facts::guid`.
     pub guid: String,
-    /// Start values of the ten platform parameters.
-    pub parameter_starts: [f64; 10],
+    /// Start values of the parameters, in table order.
+    pub parameter_starts: Vec<f64>,
     pub description: String,
     pub generation_tool: String,
     /// xs:dateTime of the build, only where it is reproducible (from SOURCE_DATE_EPOCH).

@@ -8,7 +8,7 @@ fn rig() -> Rig {
     Rig {
         name: "test_rig".into(),
         guid: psu6_fmu_package::facts::guid(0x0123_4567_89ab_cdef_0011_2233_4455_6677),
-        parameter_starts: [20.0, 0.05, 0.0, -0.03, 0.5, 2.0, 2.3, 0.0, -0.08, 0.0],
+        parameter_starts: vec![20.0, 0.05, 0.0, -0.03, 0.5, 2.0, 2.3, 0.0, -0.08, 0.0, 1e6],
         description: "a <test> & \"rig\"".into(),
         generation_tool: "psu6 test".into(),
         generation_date_and_time: None,
@@ -91,6 +91,7 @@ fn variable_names_are_the_documented_ones() {
     expected.extend(
         ["mass", "com_x", "com_y", "com_z", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz"].map(|p| format!("platform_{p}")),
     );
+    expected.push("max_jacobian_condition".into());
     assert_eq!(names, expected);
     for (k, v) in table().iter().enumerate() {
         assert_eq!(v.value_reference as usize, k);
@@ -131,5 +132,5 @@ fn outputs_depend_on_what_they_are_computed_from() {
     assert_eq!(deps("L3", outputs), "2 3 4 5 6 7");
     assert_eq!(deps("F6", outputs), (2..=25).map(|i| i.to_string()).collect::<Vec<_>>().join(" "));
     let initial = deps("F1", &md.model_structure.initial_unknowns);
-    assert!(initial.ends_with("53 54 55 56 57 58 59 60 61 62"), "{initial}");
+    assert!(initial.ends_with("53 54 55 56 57 58 59 60 61 62 63"), "{initial}");
 }
