@@ -491,7 +491,11 @@ impl PlatformInertia {
         if asymmetry > 1e-12 * scale {
             return Err(("inertia", format!("must be symmetric, off-diagonal entries differ by {asymmetry:e}")));
         }
-        let mut moments = SymmetricEigen::new(*inertia).eigenvalues;
+        // An iteration limit: no hang on any input (a bounded 3×3 converges in a few sweeps).
+        let Some(eigen) = SymmetricEigen::try_new(*inertia, 5.0 * f64::EPSILON, 1000) else {
+            return Err(("inertia", "has no principal moments (their iteration does not converge)".to_string()));
+        };
+        let mut moments = eigen.eigenvalues;
         moments.as_mut_slice().sort_by(f64::total_cmp);
         if moments[0] <= 0.0 {
             return Err((

@@ -77,7 +77,11 @@ pub fn numeric_mobility(rig: &Rig, q: &Vector6<f64>) -> Result<usize, Kinematics
         constraints.fixed_view_mut::<6, 6>(6 * i, 36).fill_with_identity();
         constraints.fixed_view_mut::<6, 6>(6 * i, 36).scale_mut(-1.0);
     }
-    let singular_values = constraints.svd(false, false).singular_values;
+    // An iteration limit: no hang on any input; a non-converging SVD counts as singular.
+    let Some(svd) = constraints.try_svd(false, false, 5.0 * f64::EPSILON, 10_000) else {
+        return Err(KinematicsError::SingularJacobian);
+    };
+    let singular_values = svd.singular_values;
     let tolerance = 1e-10 * singular_values.max();
     let rank = singular_values.iter().filter(|&&v| v > tolerance).count();
     Ok(42 - rank)
