@@ -5,10 +5,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # libclang: the `fmi` importer crate (the FMU's importer tests and the CLI's `importer` feature)
-# generates its bindings with bindgen. debootstrap: an old Linux to load the FMUs in.
+# generates its bindings with bindgen. debootstrap: an old Linux to load the FMUs in. valgrind:
+# memcheck of whole FMI call sequences.
 missing=()
 ldconfig -p | grep -q 'libclang[-.0-9]*\.so' || missing+=(libclang-dev)
 command -v debootstrap >/dev/null || missing+=(debootstrap)
+command -v valgrind >/dev/null || missing+=(valgrind)
 if [ ${#missing[@]} -gt 0 ]; then
     apt-get update -qq
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"

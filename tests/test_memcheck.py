@@ -1,0 +1,43 @@
+"""valgrind memcheck of a whole FMI call sequence in C (tests/valgrind/sequence.c) for each
+interface: instantiate, initialize, 50 steps, FMU states (one freed, two left for FreeInstance),
+serialize and deserialize, free. No invalid access, no definitely or indirectly lost byte."""
+
+import os
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+import pytest
+from fmpy import read_model_description
+
+from conftest import FMI2, FMI3
+
+HERE = Path(__file__).resolve().parent
+CASES = [("fmi2-cs", FMI2, "binaries/linux64/wind_tunnel.so"), ("fmi2-me", FMI2, "binaries/linux64/wind_tunnel.so"),
+         ("fmi3-cs", FMI3, "binaries/x86_64-linux/wind_tunnel.so")]
+
+
+@pytest.fixture(scope="module")
+def sequence(tmp_path_factory):
+    if shutil.which("valgrind") is None:
+        if os.environ.get("PSU6_REQUIRE_FMUS"):
+            pytest.fail("valgrind is missing (tests/run.sh installs it)")
+        pytest.skip("valgrind is not installed")
+    binary = tmp_path_factory.mktemp("memcheck") / "sequence"
+    subprocess.run(["cc", "-O1", "-Wall", "-Werror", "-o", str(binary), str(HERE / "valgrind" / "sequence.c"), "-ldl"],
+                   check=True)
+    return binary
+
+
+@pytest.mark.parametrize("mode,fmu,member", CASES, ids=[c[0] for c in CASES])
+def test_a_call_sequence_is_memcheck_clean(sequence, tmp_path, mode, fmu, member):
+    library = tmp_path / "fmu.so"
+    with zipfile.ZipFile(fmu) as archive:
+        library.write_bytes(archive.read(member))
+    description = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in description.modelVariables}
+    command = ["valgrind", "-q", "--leak-check=full", "--errors-for-leak-kinds=definite,indirect", "--error-exitcode=99",
+               str(sequence), mode, str(library), description.guid, str(vr["pitch"]), str(vr["pitch_dot"]), str(vr["F1"])]
+    result = subprocess.run(command, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr[-4000:]

@@ -1,0 +1,131 @@
+/* One FMI call sequence for valgrind: instantiate, initialize, steps, FMU states (one freed,
+ * one copied by serialization, both others left for FreeInstance to free), free.
+ *   sequence fmi2-cs|fmi2-me|fmi3-cs LIBRARY TOKEN VR_PITCH VR_PITCH_DOT VR_F1
+ * (the six forces' value references are consecutive, one group of the signal table). */
+#include <dlfcn.h>
+#include <stdbool.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef void *Instance;
+typedef struct {
+    void (*logger)(void *, const char *, int, const char *, const char *, ...);
+    void *(*allocate)(size_t, size_t);
+    void (*release)(void *);
+    void (*step_finished)(void *, int);
+    void *environment;
+} Callbacks2;
+
+static void logger2(void *env, const char *name, int status, const char *category, const char *message, ...) {
+    (void)env, (void)name, (void)status, (void)category, (void)message;
+}
+static void logger3(void *env, int status, const char *category, const char *message) {
+    (void)env, (void)status, (void)category, (void)message;
+}
+
+static void *library;
+static void *fn(const char *name) {
+    void *f = dlsym(library, name);
+    if (!f) {
+        fprintf(stderr, "missing %s\n", name);
+        exit(2);
+    }
+    return f;
+}
+
+#define OK(call)                                \
+    if ((call) > 1) {                           \
+        fprintf(stderr, "%s failed\n", #call);  \
+        return 3;                               \
+    }
+
+static unsigned PITCH, PITCH_DOT, F1;
+
+static int fmi2(const char *token, int type) {
+    Instance (*instantiate)(const char *, int, const char *, const char *, const Callbacks2 *, int, int) =
+        fn("fmi2Instantiate");
+    Callbacks2 callbacks = {logger2, calloc, free, NULL, NULL};
+    Instance c = instantiate("valgrind", type, token, NULL, &callbacks, 0, 1);
+    if (!c) return 3;
+    OK(((int (*)(Instance, int, double, double, int, double))fn("fmi2SetupExperiment"))(c, 0, 0, 0, 0, 0));
+    OK(((int (*)(Instance))fn("fmi2EnterInitializationMode"))(c));
+    OK(((int (*)(Instance))fn("fmi2ExitInitializationMode"))(c));
+    int (*set_real)(Instance, const unsigned *, size_t, const double *) = fn("fmi2SetReal");
+    int (*get_real)(Instance, const unsigned *, size_t, double *) = fn("fmi2GetReal");
+    unsigned refs[2] = {PITCH, PITCH_DOT}, forces[6] = {F1, F1 + 1, F1 + 2, F1 + 3, F1 + 4, F1 + 5};
+    double values[2], out[6];
+    for (int k = 0; k < 50; k++) {
+        values[0] = 0.001 * k, values[1] = 0.1;
+        OK(set_real(c, refs, 2, values));
+        if (type == 1) {
+            OK(((int (*)(Instance, double, double, int))fn("fmi2DoStep"))(c, 1e-3 * k, 1e-3, 1));
+        } else {
+            OK(((int (*)(Instance, double))fn("fmi2SetTime"))(c, 1e-3 * k));
+        }
+        OK(get_real(c, forces, 6, out));
+    }
+    void *kept = NULL, *freed = NULL, *copy = NULL;
+    OK(((int (*)(Instance, void **))fn("fmi2GetFMUstate"))(c, &kept));
+    OK(((int (*)(Instance, void **))fn("fmi2GetFMUstate"))(c, &freed));
+    size_t size = 0;
+    OK(((int (*)(Instance, void *, size_t *))fn("fmi2SerializedFMUstateSize"))(c, kept, &size));
+    char *bytes = malloc(size);
+    OK(((int (*)(Instance, void *, char *, size_t))fn("fmi2SerializeFMUstate"))(c, kept, bytes, size));
+    OK(((int (*)(Instance, const char *, size_t, void **))fn("fmi2DeSerializeFMUstate"))(c, bytes, size, &copy));
+    OK(((int (*)(Instance, void *))fn("fmi2SetFMUstate"))(c, copy));
+    OK(get_real(c, forces, 6, out));
+    OK(((int (*)(Instance, void **))fn("fmi2FreeFMUstate"))(c, &freed));
+    free(bytes);
+    ((void (*)(Instance))fn("fmi2FreeInstance"))(c); /* frees `kept` and `copy` */
+    return 0;
+}
+
+static int fmi3(const char *token) {
+    Instance (*instantiate)(const char *, const char *, const char *, bool, bool, bool, bool, const unsigned *, size_t,
+                            void *, void (*)(void *, int, const char *, const char *), void *) =
+        fn("fmi3InstantiateCoSimulation");
+    Instance c = instantiate("valgrind", token, NULL, false, true, false, false, NULL, 0, NULL, logger3, NULL);
+    if (!c) return 3;
+    OK(((int (*)(Instance, bool, double, double, bool, double))fn("fmi3EnterInitializationMode"))(c, false, 0, 0, false, 0));
+    OK(((int (*)(Instance))fn("fmi3ExitInitializationMode"))(c));
+    int (*set)(Instance, const unsigned *, size_t, const double *, size_t) = fn("fmi3SetFloat64");
+    int (*get)(Instance, const unsigned *, size_t, double *, size_t) = fn("fmi3GetFloat64");
+    int (*step)(Instance, double, double, bool, bool *, bool *, bool *, double *) = fn("fmi3DoStep");
+    unsigned refs[2] = {PITCH, PITCH_DOT}, forces[6] = {F1, F1 + 1, F1 + 2, F1 + 3, F1 + 4, F1 + 5};
+    double values[2], out[6], last;
+    bool event, terminate, early;
+    for (int k = 0; k < 50; k++) {
+        values[0] = 0.001 * k, values[1] = 0.1;
+        OK(set(c, refs, 2, values, 2));
+        OK(step(c, 1e-3 * k, 1e-3, true, &event, &terminate, &early, &last));
+        OK(get(c, forces, 6, out, 6));
+    }
+    void *kept = NULL, *copy = NULL;
+    OK(((int (*)(Instance, void **))fn("fmi3GetFMUState"))(c, &kept));
+    size_t size = 0;
+    OK(((int (*)(Instance, void *, size_t *))fn("fmi3SerializedFMUStateSize"))(c, kept, &size));
+    unsigned char *bytes = malloc(size);
+    OK(((int (*)(Instance, void *, unsigned char *, size_t))fn("fmi3SerializeFMUState"))(c, kept, bytes, size));
+    OK(((int (*)(Instance, const unsigned char *, size_t, void **))fn("fmi3DeserializeFMUState"))(c, bytes, size, &copy));
+    OK(((int (*)(Instance, void *))fn("fmi3SetFMUState"))(c, copy));
+    free(bytes);
+    ((void (*)(Instance))fn("fmi3FreeInstance"))(c);
+    return 0;
+}
+
+int main(int argc, char **argv) {
+    if (argc != 7) {
+        fprintf(stderr, "usage: sequence fmi2-cs|fmi2-me|fmi3-cs LIBRARY TOKEN VR_PITCH VR_PITCH_DOT VR_F1\n");
+        return 2;
+    }
+    PITCH = (unsigned)atoi(argv[4]), PITCH_DOT = (unsigned)atoi(argv[5]), F1 = (unsigned)atoi(argv[6]);
+    library = dlopen(argv[2], RTLD_NOW | RTLD_LOCAL);
+    if (!library) {
+        fprintf(stderr, "dlopen: %s\n", dlerror());
+        return 2;
+    }
+    int result = !strcmp(argv[1], "fmi3-cs") ? fmi3(argv[3]) : fmi2(argv[3], !strcmp(argv[1], "fmi2-cs") ? 1 : 0);
+    dlclose(library);
+    return result;
+}
