@@ -158,3 +158,53 @@ pub fn power_balance_error(
     }
     worst
 }
+
+/// The default geometry file with a few random edits of the kinds that break parsers and
+/// validators: numbers replaced by extremes or junk, arrays lengthened or emptied, tables
+/// turned into arrays, lines dropped or repeated, characters deleted. For fuzzing.
+pub fn mutated_geometry(rng: &mut SplitMix64) -> String {
+    const REPLACEMENTS: [&str; 16] = [
+        "1e308", "-1e308", "1e200", "0", "-0.0", "nan", "inf", "-inf", "1e-320", "\"junk\"", "[1, 2]",
+        "[0.3, 0.06, 0.0, 12345.0, \"junk\"]", "true", "{ a = 1 }", "[[0,0,1], \"junk\"]", "12345678901234567890",
+    ];
+    let mut pick = |n: usize| (rng.next_u64() % n as u64) as usize;
+    let mut lines: Vec<String> = crate::geometry::DEFAULT_GEOMETRY.lines().map(String::from).collect();
+    for _ in 0..1 + pick(4) {
+        let line = pick(lines.len());
+        match pick(7) {
+            // A value replaced.
+            0..=2 => {
+                if let Some(eq) = lines[line].find('=') {
+                    let value = REPLACEMENTS[pick(REPLACEMENTS.len())];
+                    lines[line] = format!("{}= {value}", &lines[line][..eq]);
+                }
+            }
+            3 => {
+                lines.remove(line);
+            }
+            4 => {
+                let copy = lines[line].clone();
+                lines.insert(line, copy);
+            }
+            5 => {
+                let text = &mut lines[line];
+                if !text.is_empty() {
+                    let at = text.char_indices().nth(pick(text.chars().count())).map_or(0, |(i, _)| i);
+                    text.remove(at);
+                }
+            }
+            _ => {
+                // A table header turned into a key with an array value.
+                if lines[line].starts_with('[') && !lines[line].starts_with("[[") {
+                    let name = lines[line].trim_matches(|c| c == '[' || c == ']').to_string();
+                    lines[line] = format!("{name} = [1.0, \"x\", true]");
+                }
+            }
+        }
+    }
+    let mut text = lines.join("\n");
+    if pick(20) == 0 {
+        text = text.replacen("name = \"wind_tunnel\"", &format!("name = \"{}\"", "n".repeat(1 + pick(100_000))), 1);
+    }
+    text
+}

@@ -283,3 +283,42 @@ fn a_one_sample_motion_is_a_clear_error_for_the_plots() {
     assert!(stderr(&output).contains("a plot needs two samples or more, the motion has one"), "{}", stderr(&output));
     assert!(dir.path().join("wind_tunnel_one.csv").exists(), "the CSV is written first");
 }
+
+#[test]
+fn psu6_check_on_mutated_geometry_files_exits_cleanly_and_briefly() {
+    use psu6_model::sample::{mutated_geometry, SplitMix64};
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let mut rng = SplitMix64::new(14);
+    let (mut passed, mut failed) = (0, 0);
+    for case in 0..60 {
+        let path = dir.path().join(format!("mutated_{case}.toml"));
+        std::fs::write(&path, mutated_geometry(&mut rng)).unwrap();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_psu6"))
+            .args(["check", "--geometry", path.to_str().unwrap(), "--duration", "0.2"])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        while child.try_wait().unwrap().is_none() {
+            if start.elapsed() > Duration::from_secs(20) {
+                child.kill().unwrap();
+                panic!("psu6 check hangs on {}", path.display());
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let output = child.wait_with_output().unwrap();
+        let error = stderr(&output);
+        match output.status.code() {
+            Some(0) => passed += 1,
+            Some(1) => {
+                failed += 1;
+                assert!(error.starts_with("error: ") && error.lines().count() == 1, "case {case}: {error}");
+                assert!(error.len() < 1000, "case {case}: {} bytes", error.len());
+            }
+            other => panic!("case {case}: exit {other:?}: {error}"),
+        }
+    }
+    assert!(passed > 5 && failed > 20, "{passed} passed, {failed} failed");
+}
