@@ -1,4 +1,4 @@
-"""valgrind memcheck of a whole FMI call sequence in C (tests/valgrind/sequence.c) for each
+"""valgrind memcheck of a whole FMI call sequence in C (tests/c/memcheck_sequence.c) for each
 interface: instantiate, initialize, 50 steps, FMU states (one freed, two left for FreeInstance),
 serialize and deserialize, free. No invalid access, no definitely or indirectly lost byte."""
 
@@ -25,7 +25,7 @@ def sequence(tmp_path_factory):
             pytest.fail("valgrind is missing (tests/run.sh installs it)")
         pytest.skip("valgrind is not installed")
     binary = tmp_path_factory.mktemp("memcheck") / "sequence"
-    subprocess.run(["cc", "-O1", "-Wall", "-Werror", "-o", str(binary), str(HERE / "valgrind" / "sequence.c"), "-ldl"],
+    subprocess.run(["cc", "-O1", "-Wall", "-Werror", "-o", str(binary), str(HERE / "c" / "memcheck_sequence.c"), "-ldl"],
                    check=True)
     return binary
 

@@ -1,4 +1,4 @@
-"""The FMI 2 FMU loads and steps on an old Linux: a C master (tests/old_glibc/harness.c, built
+"""The FMI 2 FMU loads and steps on an old Linux: a C master (tests/c/old_glibc_step.c, built
 for glibc 2.17 with zig) inside a Debian 11 root filesystem (glibc 2.31, older than the 2.35 the
 native build needs), run with chroot. tests/run.sh makes the root with debootstrap and names it
 in PSU6_OLD_ROOT."""
@@ -41,7 +41,7 @@ def test_the_fmu_steps_under_glibc_2_31_as_on_this_machine(old_root, reference):
     work = old_root / "psu6-test"
     work.mkdir(exist_ok=True)
     zig = [sys.executable, "-m", "ziglang", "cc", "-target", "x86_64-linux-gnu.2.17", "-O2"]
-    subprocess.run(zig + [str(HERE / "old_glibc" / "harness.c"), "-o", str(work / "harness"), "-ldl"], check=True)
+    subprocess.run(zig + [str(HERE / "c" / "old_glibc_step.c"), "-o", str(work / "harness"), "-ldl"], check=True)
     with zipfile.ZipFile(FMI2) as fmu:
         (work / "wind_tunnel.so").write_bytes(fmu.read("binaries/linux64/wind_tunnel.so"))
     description = read_model_description(str(FMI2))

@@ -2,43 +2,10 @@
  * one copied by serialization, both others left for FreeInstance to free), free.
  *   sequence fmi2-cs|fmi2-me|fmi3-cs LIBRARY TOKEN VR_PITCH VR_PITCH_DOT VR_F1
  * (the six forces' value references are consecutive, one group of the signal table). */
-#include <dlfcn.h>
 #include <stdbool.h>
-#include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
-typedef void *Instance;
-typedef struct {
-    void (*logger)(void *, const char *, int, const char *, const char *, ...);
-    void *(*allocate)(size_t, size_t);
-    void (*release)(void *);
-    void (*step_finished)(void *, int);
-    void *environment;
-} Callbacks2;
-
-static void logger2(void *env, const char *name, int status, const char *category, const char *message, ...) {
-    (void)env, (void)name, (void)status, (void)category, (void)message;
-}
-static void logger3(void *env, int status, const char *category, const char *message) {
-    (void)env, (void)status, (void)category, (void)message;
-}
-
-static void *library;
-static void *fn(const char *name) {
-    void *f = dlsym(library, name);
-    if (!f) {
-        fprintf(stderr, "missing %s\n", name);
-        exit(2);
-    }
-    return f;
-}
-
-#define OK(call)                                \
-    if ((call) > 1) {                           \
-        fprintf(stderr, "%s failed\n", #call);  \
-        return 3;                               \
-    }
+#include "fmi_master.h"
 
 static unsigned PITCH, PITCH_DOT, F1;
 
@@ -120,11 +87,7 @@ int main(int argc, char **argv) {
         return 2;
     }
     PITCH = (unsigned)atoi(argv[4]), PITCH_DOT = (unsigned)atoi(argv[5]), F1 = (unsigned)atoi(argv[6]);
-    library = dlopen(argv[2], RTLD_NOW | RTLD_LOCAL);
-    if (!library) {
-        fprintf(stderr, "dlopen: %s\n", dlerror());
-        return 2;
-    }
+    load(argv[2]);
     int result = !strcmp(argv[1], "fmi3-cs") ? fmi3(argv[3]) : fmi2(argv[3], !strcmp(argv[1], "fmi2-cs") ? 1 : 0);
     dlclose(library);
     return result;
