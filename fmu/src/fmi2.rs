@@ -16,7 +16,7 @@ type Fmi2Status = c_int;
 type Fmi2Boolean = c_int;
 
 /// `fmi2CallbackLogger`: printf-like, so messages are passed as the format with `%` escaped.
-type LoggerCallback = unsafe extern "C" fn(
+pub(crate) type LoggerCallback = unsafe extern "C" fn(
     environment: *mut c_void,
     instance_name: *const c_char,
     status: Fmi2Status,
@@ -32,6 +32,20 @@ pub struct CallbackFunctions {
     free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
     step_finished: Option<unsafe extern "C" fn(*mut c_void, Fmi2Status)>,
     component_environment: *mut c_void,
+}
+
+#[cfg(test)]
+impl CallbackFunctions {
+    /// Callbacks with only a logger, for tests.
+    pub(crate) fn with_logger(logger: LoggerCallback) -> CallbackFunctions {
+        CallbackFunctions {
+            logger: Some(logger),
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: None,
+            component_environment: std::ptr::null_mut(),
+        }
+    }
 }
 
 #[repr(C)]

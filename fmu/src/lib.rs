@@ -8,3 +8,5 @@ mod fmi2;
 mod fmi3;
 mod instance;
 mod model;
+#[cfg(test)]
+mod no_allocation;

@@ -164,8 +164,22 @@ pub fn power_balance_error(
 /// turned into arrays, lines dropped or repeated, characters deleted. For fuzzing.
 pub fn mutated_geometry(rng: &mut SplitMix64) -> String {
     const REPLACEMENTS: [&str; 16] = [
-        "1e308", "-1e308", "1e200", "0", "-0.0", "nan", "inf", "-inf", "1e-320", "\"junk\"", "[1, 2]",
-        "[0.3, 0.06, 0.0, 12345.0, \"junk\"]", "true", "{ a = 1 }", "[[0,0,1], \"junk\"]", "12345678901234567890",
+        "1e308",
+        "-1e308",
+        "1e200",
+        "0",
+        "-0.0",
+        "nan",
+        "inf",
+        "-inf",
+        "1e-320",
+        "\"junk\"",
+        "[1, 2]",
+        "[0.3, 0.06, 0.0, 12345.0, \"junk\"]",
+        "true",
+        "{ a = 1 }",
+        "[[0,0,1], \"junk\"]",
+        "12345678901234567890",
     ];
     let mut pick = |n: usize| (rng.next_u64() % n as u64) as usize;
     let mut lines: Vec<String> = crate::geometry::DEFAULT_GEOMETRY.lines().map(String::from).collect();

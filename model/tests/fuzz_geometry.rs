@@ -35,7 +35,11 @@ fn mutated_geometry_files_load_or_fail_clearly() {
                 rejected += 1;
                 let message = error.to_string();
                 assert!(message.starts_with("mutated.toml: "), "case {case}: {message}");
-                assert!(message.len() <= 600 && !message.contains('\n'), "case {case}: {} bytes: {message:.200}", message.len());
+                assert!(
+                    message.len() <= 600 && !message.contains('\n'),
+                    "case {case}: {} bytes: {message:.200}",
+                    message.len()
+                );
             }
         }
     }

@@ -1,0 +1,140 @@
+//! A co-simulation step through the C API allocates nothing: setting the inputs, doStep,
+//! getting every Real output and the Booleans, in FMI 2 and FMI 3. Counted per thread by this
+//! test binary's allocator, so other tests running at the same time do not count.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::ffi::{c_char, c_int, c_void, CString};
+use std::ptr::null_mut;
+
+use psu6_model::signals::rigid::{self, TABLE};
+use psu6_model::signals::{Kind, Role};
+
+struct Counting;
+
+thread_local!(static ALLOCATIONS: Cell<usize> = const { Cell::new(0) });
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|n| n.set(n.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|n| n.set(n.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
+
+/// Value references by role and kind.
+fn refs(role: Role, kind: Kind) -> Vec<u32> {
+    (0..rigid::SIGNALS)
+        .filter(|&i| TABLE.locate(i).is_some_and(|(g, _)| g.role == role && g.kind == kind))
+        .map(|i| i as u32)
+        .collect()
+}
+
+/// The inputs of step k: a pitch and heave motion with a load.
+fn inputs(k: usize, out: &mut [f64]) {
+    let t = k as f64 * 1e-3;
+    for (i, v) in out.iter_mut().enumerate() {
+        *v = 0.0;
+        if i == 4 {
+            *v = 0.1 * (6.0 * t).sin();
+        }
+        if i == 2 || i == 18 {
+            *v = 0.01 * t + if i == 18 { 100.0 } else { 0.0 };
+        }
+    }
+}
+
+unsafe extern "C" fn quiet2(_: *mut c_void, _: *const c_char, _: c_int, _: *const c_char, _: *const c_char) {}
+unsafe extern "C" fn quiet3(_: *mut c_void, _: c_int, _: *const c_char, _: *const c_char) {}
+
+#[test]
+fn fmi2_co_simulation_steps_do_not_allocate() {
+    use crate::fmi2::*;
+    let (name, token) = (CString::new("alloc").unwrap(), CString::new(crate::instance::token()).unwrap());
+    // The C logger is variadic; this one takes the fixed arguments, which is all it reads.
+    let logger = unsafe { std::mem::transmute::<_, LoggerCallback>(quiet2 as unsafe extern "C" fn(_, _, _, _, _)) };
+    let callbacks = CallbackFunctions::with_logger(logger);
+    let c = unsafe { fmi2Instantiate(name.as_ptr(), 1, token.as_ptr(), std::ptr::null(), &callbacks, 0, 0) };
+    assert!(!c.is_null());
+    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), 0);
+    assert_eq!(fmi2EnterInitializationMode(c), 0);
+    assert_eq!(fmi2ExitInitializationMode(c), 0);
+    let (input_refs, output_refs, booleans) =
+        (refs(Role::Input, Kind::Real), refs(Role::Output, Kind::Real), refs(Role::Output, Kind::Boolean));
+    let (mut values, mut outputs, mut flags) = (vec![0.0; input_refs.len()], vec![0.0; output_refs.len()], vec![0; 2]);
+    let mut step = |k: usize| unsafe {
+        inputs(k, &mut values);
+        assert_eq!(fmi2SetReal(c, input_refs.as_ptr(), input_refs.len(), values.as_ptr()), 0);
+        assert_eq!(fmi2DoStep(c, k as f64 * 1e-3, 1e-3, 1), 0);
+        assert_eq!(fmi2GetReal(c, output_refs.as_ptr(), output_refs.len(), outputs.as_mut_ptr()), 0);
+        assert_eq!(fmi2GetBoolean(c, booleans.as_ptr(), booleans.len(), flags.as_mut_ptr()), 0);
+    };
+    step(0);
+    let before = allocations();
+    for k in 1..200 {
+        step(k);
+    }
+    assert_eq!(allocations() - before, 0, "allocations in 199 steps");
+    assert!(outputs.iter().all(|v| v.is_finite()) && outputs.iter().any(|v| *v != 0.0) && flags == [1, 1]);
+    unsafe { fmi2FreeInstance(c) };
+}
+
+#[test]
+fn fmi3_co_simulation_steps_do_not_allocate() {
+    use crate::fmi3::*;
+    let (name, token) = (CString::new("alloc").unwrap(), CString::new(crate::instance::token()).unwrap());
+    let c = unsafe {
+        fmi3InstantiateCoSimulation(
+            name.as_ptr(),
+            token.as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            false,
+            false,
+            std::ptr::null(),
+            0,
+            null_mut(),
+            Some(quiet3),
+            None,
+        )
+    };
+    assert!(!c.is_null());
+    assert_eq!(unsafe { fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0) }, 0);
+    assert_eq!(fmi3ExitInitializationMode(c), 0);
+    let (input_refs, output_refs, booleans) =
+        (refs(Role::Input, Kind::Real), refs(Role::Output, Kind::Real), refs(Role::Output, Kind::Boolean));
+    let (mut values, mut outputs, mut flags) =
+        (vec![0.0; input_refs.len()], vec![0.0; output_refs.len()], vec![false; 2]);
+    let (mut event, mut terminate, mut early, mut last) = (false, false, false, 0.0);
+    let mut step = |k: usize| unsafe {
+        inputs(k, &mut values);
+        let (n, m, b) = (input_refs.len(), output_refs.len(), booleans.len());
+        assert_eq!(fmi3SetFloat64(c, input_refs.as_ptr(), n, values.as_ptr(), n), 0);
+        let status = fmi3DoStep(c, k as f64 * 1e-3, 1e-3, true, &mut event, &mut terminate, &mut early, &mut last);
+        assert_eq!(status, 0);
+        assert_eq!(fmi3GetFloat64(c, output_refs.as_ptr(), m, outputs.as_mut_ptr(), m), 0);
+        assert_eq!(fmi3GetBoolean(c, booleans.as_ptr(), b, flags.as_mut_ptr(), b), 0);
+    };
+    step(0);
+    let before = allocations();
+    for k in 1..200 {
+        step(k);
+    }
+    assert_eq!(allocations() - before, 0, "allocations in 199 steps");
+    assert!(outputs.iter().all(|v| v.is_finite()) && outputs.iter().any(|v| *v != 0.0) && flags == [true, true]);
+    unsafe { fmi3FreeInstance(c) };
+}
