@@ -65,7 +65,8 @@ fn fmi2_co_simulation_steps_do_not_allocate() {
     use crate::fmi2::*;
     let (name, token) = (CString::new("alloc").unwrap(), CString::new(crate::instance::token()).unwrap());
     // The C logger is variadic; this one takes the fixed arguments, which is all it reads.
-    let logger = unsafe { std::mem::transmute::<_, LoggerCallback>(quiet2 as unsafe extern "C" fn(_, _, _, _, _)) };
+    type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
+    let logger = unsafe { std::mem::transmute::<Fixed, LoggerCallback>(quiet2) };
     let callbacks = CallbackFunctions::with_logger(logger);
     let c = unsafe { fmi2Instantiate(name.as_ptr(), 1, token.as_ptr(), std::ptr::null(), &callbacks, 0, 0) };
     assert!(!c.is_null());
@@ -113,7 +114,7 @@ fn fmi3_co_simulation_steps_do_not_allocate() {
         )
     };
     assert!(!c.is_null());
-    assert_eq!(unsafe { fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0) }, 0);
+    assert_eq!(fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), 0);
     assert_eq!(fmi3ExitInitializationMode(c), 0);
     let (input_refs, output_refs, booleans) =
         (refs(Role::Input, Kind::Real), refs(Role::Output, Kind::Real), refs(Role::Output, Kind::Boolean));
