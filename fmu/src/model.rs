@@ -114,11 +114,9 @@ impl Model {
         }
         let outputs: [&[f64]; 5] = [&s, &s_dot, &s_ddot, &forces, &condition];
         // Finite inputs can still overflow (rates of 1e200, say): never report that as valid.
-        for (key, group) in OUTPUTS.iter().zip(outputs) {
-            if let Some(k) = group.iter().position(|v| !v.is_finite()) {
-                let name = TABLE.name(TABLE.range(*key).start + k).expect("an output");
-                return Err(format!("output {name} overflowed: the inputs are too large"));
-            }
+        let groups: [(Key, &[f64]); 5] = std::array::from_fn(|i| (OUTPUTS[i], outputs[i]));
+        if let Some((name, _)) = TABLE.first_non_finite(&groups) {
+            return Err(format!("output {name} overflowed: the inputs are too large"));
         }
         for (key, group) in OUTPUTS.iter().zip(outputs) {
             TABLE.write(&mut self.values, *key, group);
@@ -132,7 +130,7 @@ impl Model {
         let mut notice: Option<String> = None;
         for (i, (&s, stroke)) in s.iter().zip(psu6_equations::STROKES).enumerate() {
             let Some([low, high]) = stroke else { continue };
-            let beyond = (low - s).max(s - high);
+            let beyond = psu6_model::geometry::stroke_excess([low, high], s);
             let outside = beyond > 0.0;
             if outside && !self.outside_stroke[i] {
                 let text = notice.get_or_insert_with(|| format!("at t = {}:", psu6_model::display_time(self.time())));

@@ -25,6 +25,11 @@ fn usable(value: f64) -> bool {
     value.abs() <= MAX_MAGNITUDE
 }
 
+/// How far slider position `s` lies outside `stroke` (m); zero or negative inside it.
+pub fn stroke_excess([low, high]: [f64; 2], s: f64) -> f64 {
+    (low - s).max(s - high)
+}
+
 /// Strut-to-rail angles closer than this to perpendicular make the Jacobian near-singular.
 pub const MIN_STRUT_RAIL_ANGLE_DEG: f64 = 5.0;
 

@@ -344,23 +344,18 @@ impl Table {
         values[self.range(key)].copy_from_slice(group);
     }
 
+    /// The name and value of the first non-finite value of `groups` (each a group's values in
+    /// member order), for messages about overflowing results.
+    pub fn first_non_finite(&self, groups: &[(Key, &[f64])]) -> Option<(String, f64)> {
+        groups.iter().find_map(|&(key, values)| {
+            let k = values.iter().position(|v| !v.is_finite())?;
+            Some((self.name(self.range(key).start + k).expect("a member of the group"), values[k]))
+        })
+    }
+
     /// The index of the signal called `name`.
     pub fn find(&self, name: &str) -> Option<usize> {
         (0..self.len()).find(|&i| self.name(i).as_deref() == Some(name))
-    }
-
-    /// Indices of every signal with `role`.
-    pub fn with_role(&self, role: Role) -> impl Iterator<Item = usize> + '_ {
-        let mut start = 0;
-        self.0
-            .iter()
-            .map(move |group| {
-                let range = start..start + group.members.len();
-                start = range.end;
-                (group.role, range)
-            })
-            .filter(move |(r, _)| *r == role)
-            .flat_map(|(_, range)| range)
     }
 }
 
@@ -522,11 +517,7 @@ pub mod rigid {
     }];
 
     pub const TIME: usize = TABLE.index(Key::Time);
-    pub const POSE: usize = TABLE.range(Key::Pose).start;
     pub const INPUTS: std::ops::Range<usize> = TABLE.range(Key::Pose).start..TABLE.range(Key::Load).end;
-    pub const SLIDER_POSITIONS: usize = TABLE.range(Key::SliderPosition).start;
-    pub const SLIDER_FORCES: usize = TABLE.range(Key::SliderForce).start;
-    pub const JACOBIAN_CONDITION: usize = TABLE.index(Key::JacobianCondition);
     pub const REACHABLE: usize = TABLE.index(Key::Reachable);
     pub const WITHIN_STROKE: usize = TABLE.index(Key::WithinStroke);
     pub const PLATFORM_PARAMETERS: std::ops::Range<usize> = TABLE.range(Key::Platform);
@@ -597,9 +588,9 @@ mod tests {
         assert_eq!(&names[..8], ["time", "x", "y", "z", "roll", "pitch", "yaw", "x_dot"]);
         assert_eq!(names[19], "load_Fx");
         assert_eq!(names[24], "load_Mz");
-        assert_eq!(names[rigid::SLIDER_POSITIONS], "L1");
+        assert_eq!(names[t.range(Key::SliderPosition).start], "L1");
         assert_eq!(names[31], "L1_dot");
-        assert_eq!(names[rigid::SLIDER_FORCES + 5], "F6");
+        assert_eq!(names[t.range(Key::SliderForce).start + 5], "F6");
         assert_eq!(names[rigid::REACHABLE], "reachable");
         assert_eq!(names[rigid::WITHIN_STROKE], "within_stroke");
         assert_eq!(names[61], "platform_Iyz");
@@ -619,7 +610,7 @@ mod tests {
         assert_eq!(t.signal(t.find("L3_dot").unwrap()).unwrap().description, "slider 3 velocity");
         assert_eq!(t.signal(t.find("platform_Ixy").unwrap()).unwrap().quantity, Quantity::Inertia);
         assert_eq!(t.signal(rigid::REACHABLE).unwrap().kind, Kind::Boolean);
-        let inputs: Vec<usize> = t.with_role(Role::Input).collect();
+        let inputs: Vec<usize> = t.signals().iter().filter(|s| s.role == Role::Input).map(|s| s.index).collect();
         assert_eq!(inputs, rigid::INPUTS.collect::<Vec<_>>());
     }
 }

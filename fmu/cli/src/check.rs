@@ -18,7 +18,7 @@ pub fn stroke_excursions<'a>(rig: &Rig, samples: impl IntoIterator<Item = (f64, 
     for (t, s) in samples {
         for (i, chain) in rig.chains.iter().enumerate() {
             let Some([low, high]) = chain.stroke else { continue };
-            let beyond = (low - s[i]).max(s[i] - high);
+            let beyond = psu6_model::geometry::stroke_excess([low, high], s[i]);
             if beyond > 0.0 && worst[i].is_none_or(|(b, _)| beyond > b) {
                 worst[i] = Some((beyond, t));
             }

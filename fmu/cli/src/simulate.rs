@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use psu6_model::motion;
 use psu6_model::signals::rigid::{self, INPUT_COUNT, TABLE};
+use psu6_model::signals::Key;
 use psu6_model::Wrench;
 
 /// Sample step of the built-in motion laws, s.
@@ -40,6 +41,15 @@ pub const MAX_SAMPLES: usize = 1_000_000;
 impl Samples {
     /// The samples of a built-in law (at most `max_samples`) or of a CSV file.
     pub fn from_law(law: &MotionLaw, duration: f64, max_samples: usize) -> Result<Samples, String> {
+        /// A law's motion at (amplitude in degrees, frequency, time).
+        type Law = fn(f64, f64, f64) -> psu6_model::Motion;
+        let (amplitude_deg, frequency, motion_at): (f64, f64, Law) = match law {
+            MotionLaw::File(path) => return Samples::from_csv(path),
+            MotionLaw::Pitch { amplitude_deg, frequency } => {
+                (*amplitude_deg, *frequency, |a, f, t| motion::pure_pitch(a.to_radians(), f, t))
+            }
+            MotionLaw::Sine6 { amplitude_deg, frequency } => (*amplitude_deg, *frequency, motion::sine6),
+        };
         if !(duration > 0.0 && duration.is_finite()) {
             return Err(format!("the duration must be positive, got {duration} s"));
         }
@@ -50,15 +60,6 @@ impl Samples {
                  shorten --duration or raise the limit with --max-samples"
             ));
         }
-        /// A law's motion at (amplitude in degrees, frequency, time).
-        type Law = fn(f64, f64, f64) -> psu6_model::Motion;
-        let (amplitude_deg, frequency, motion_at): (f64, f64, Law) = match law {
-            MotionLaw::File(path) => return Samples::from_csv(path),
-            MotionLaw::Pitch { amplitude_deg, frequency } => {
-                (*amplitude_deg, *frequency, |a, f, t| motion::pure_pitch(a.to_radians(), f, t))
-            }
-            MotionLaw::Sine6 { amplitude_deg, frequency } => (*amplitude_deg, *frequency, motion::sine6),
-        };
         if !(frequency > 0.0 && frequency.is_finite() && amplitude_deg.is_finite()) {
             return Err(format!(
                 "amplitude {amplitude_deg}° and frequency {frequency} Hz must be finite, the frequency positive"
@@ -175,11 +176,14 @@ pub fn run_native(samples: &Samples) -> Result<Vec<Row>, String> {
             let at = |e: &dyn std::fmt::Display| format!("t = {}: {e}", psu6_model::display_time(*t));
             let r = psu6_equations::evaluate(&q, &q_dot, &q_ddot, &load, &platform).map_err(|e| at(&e))?;
             // Finite inputs can still overflow (accelerations of 1e308, say).
-            let groups = [("L", "", &r.s), ("L", "_dot", &r.s_dot), ("L", "_ddot", &r.s_ddot), ("F", "", &r.forces)];
-            for (name, suffix, values) in groups {
-                if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-                    return Err(at(&format!("{name}{}{suffix} = {}: the inputs are too large", i + 1, values[i])));
-                }
+            let groups: [(Key, &[f64]); 4] = [
+                (Key::SliderPosition, &r.s),
+                (Key::SliderVelocity, &r.s_dot),
+                (Key::SliderAcceleration, &r.s_ddot),
+                (Key::SliderForce, &r.forces),
+            ];
+            if let Some((name, value)) = TABLE.first_non_finite(&groups) {
+                return Err(at(&format!("{name} = {value}: the inputs are too large")));
             }
             Ok(Row { s: r.s, s_dot: r.s_dot, s_ddot: r.s_ddot, forces: r.forces })
         })

@@ -22,6 +22,13 @@ pub struct Rig {
     pub generation_date_and_time: Option<String>,
 }
 
+impl Rig {
+    /// The start value of parameter `v`.
+    pub fn parameter_start(&self, v: &Variable) -> f64 {
+        self.parameter_starts[(v.value_reference - variables::FIRST_PARAMETER) as usize]
+    }
+}
+
 /// Default experiment: 0 to 2 s with 1 ms steps (the paper's pitch case).
 pub const START_TIME: f64 = 0.0;
 pub const STOP_TIME: f64 = 2.0;
@@ -128,15 +135,6 @@ fn default_experiment() -> DefaultExperiment {
     DefaultExperiment { start_time: real(START_TIME), stop_time: real(STOP_TIME), step_size: real(STEP_SIZE) }
 }
 
-fn causality(c: Causality) -> &'static str {
-    match c {
-        Causality::Independent => "independent",
-        Causality::Input => "input",
-        Causality::Output => "output",
-        Causality::Parameter => "parameter",
-    }
-}
-
 fn variability(v: &Variable) -> &'static str {
     match (v.causality, v.kind) {
         (Causality::Parameter, _) => "fixed",
@@ -149,9 +147,7 @@ fn variability(v: &Variable) -> &'static str {
 fn start(v: &Variable, rig: &Rig) -> Option<String> {
     match v.causality {
         Causality::Input => Some(real(0.0)),
-        Causality::Parameter => {
-            Some(real(rig.parameter_starts[(v.value_reference - variables::FIRST_PARAMETER) as usize]))
-        }
+        Causality::Parameter => Some(real(rig.parameter_start(v))),
         _ => None,
     }
 }
@@ -419,7 +415,7 @@ pub mod fmi2 {
                         name: v.name.clone(),
                         value_reference: v.value_reference,
                         description: v.description.clone(),
-                        causality: causality(v.causality).into(),
+                        causality: v.causality.name().into(),
                         variability: variability(v).into(),
                         initial: initial(v),
                         value: match v.kind {
@@ -629,7 +625,7 @@ pub mod fmi3 {
                             name: v.name.clone(),
                             value_reference: v.value_reference,
                             description: v.description.clone(),
-                            causality: causality(v.causality).into(),
+                            causality: v.causality.name().into(),
                             variability: variability(v).into(),
                             initial: initial(v),
                             declared_type: declared_type(v),
@@ -640,7 +636,7 @@ pub mod fmi3 {
                             name: v.name.clone(),
                             value_reference: v.value_reference,
                             description: v.description.clone(),
-                            causality: causality(v.causality).into(),
+                            causality: v.causality.name().into(),
                             variability: variability(v).into(),
                         }),
                     })

@@ -17,17 +17,10 @@ pub fn index_html(rig: &Rig, geometry: &[(String, String)]) -> String {
         });
         let start = match v.causality {
             Causality::Input => "0".to_string(),
-            Causality::Parameter => {
-                format!("{:?}", rig.parameter_starts[(v.value_reference - variables::FIRST_PARAMETER) as usize])
-            }
+            Causality::Parameter => format!("{:?}", rig.parameter_start(&v)),
             _ => String::new(),
         };
-        let causality = match v.causality {
-            Causality::Independent => "independent",
-            Causality::Input => "input",
-            Causality::Output => "output",
-            Causality::Parameter => "parameter",
-        };
+        let causality = v.causality.name();
         let kind = match v.kind {
             Kind::Real => "Real",
             Kind::Boolean => "Boolean",

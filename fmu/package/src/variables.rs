@@ -14,6 +14,18 @@ pub enum Causality {
     Parameter,
 }
 
+impl Causality {
+    /// As the standards spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Causality::Independent => "independent",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Parameter => "parameter",
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Variable {
     pub name: String,
