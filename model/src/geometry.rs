@@ -17,6 +17,10 @@ use crate::kinematics::{self, ChainPosition};
 /// cannot overflow.
 pub const MAX_MAGNITUDE: f64 = 1e6;
 
+/// The stiffest strut accepted (N/m): far beyond steel struts of any rig's size, and small
+/// enough that k times a pose error in metres stays a usable force.
+pub const MAX_STIFFNESS: f64 = 1e12;
+
 /// The longest rig name: it names files and the FMU's C model identifier.
 pub const MAX_NAME_LENGTH: usize = 64;
 
@@ -53,6 +57,26 @@ pub struct Strut {
     pub com_fraction: f64,
     /// About the CoM, perpendicular to the axis (no axial inertia: slender strut).
     pub transverse_inertia: f64,
+    /// Axial elasticity, for the elastic-strut model; None for a rigid-only rig.
+    pub elasticity: Option<StrutElasticity>,
+}
+
+/// A strut's axial spring and damper.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StrutElasticity {
+    /// Pa
+    pub youngs_modulus: f64,
+    /// m²
+    pub section_area: f64,
+    /// N·s/m
+    pub axial_damping: f64,
+}
+
+impl Strut {
+    /// Axial stiffness k = E·A/l0 (N/m), if the strut has elasticity.
+    pub fn stiffness(&self) -> Option<f64> {
+        self.elasticity.map(|e| e.youngs_modulus * e.section_area / self.length)
+    }
 }
 
 /// One P-S-U chain.
@@ -148,6 +172,9 @@ struct StrutTable {
     mass: f64,
     com_fraction: Option<f64>,
     transverse_inertia: Option<f64>,
+    youngs_modulus: Option<f64>,
+    section_area: Option<f64>,
+    axial_damping: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -366,7 +393,8 @@ fn validate(raw: GeometryFile, file: &Path) -> Result<Rig, GeometryError> {
             check.error("strut.transverse_inertia", format!("must not be negative, found {transverse_inertia}"))
         );
     }
-    let strut = Strut { length, mass: strut_mass, com_fraction, transverse_inertia };
+    let elasticity = validate_elasticity(&raw.strut, &check)?;
+    let strut = Strut { length, mass: strut_mass, com_fraction, transverse_inertia, elasticity };
 
     if raw.chain.len() != 6 {
         return Err(
@@ -401,6 +429,46 @@ fn validate(raw: GeometryFile, file: &Path) -> Result<Rig, GeometryError> {
         ));
     }
     Ok(rig)
+}
+
+/// E and A come together or not at all; the damping needs them.
+fn validate_elasticity(strut: &StrutTable, check: &Checker) -> Result<Option<StrutElasticity>, GeometryError> {
+    let (youngs_modulus, section_area) = match (strut.youngs_modulus, strut.section_area) {
+        (None, None) => {
+            if strut.axial_damping.is_some() {
+                return Err(check.error(
+                    "strut.axial_damping",
+                    "needs strut.youngs_modulus and strut.section_area (a rigid strut has no damper)",
+                ));
+            }
+            return Ok(None);
+        }
+        (Some(_), None) => {
+            return Err(check.error("strut.section_area", "is needed with strut.youngs_modulus (k = E·A/l0)"))
+        }
+        (None, Some(_)) => {
+            return Err(check.error("strut.youngs_modulus", "is needed with strut.section_area (k = E·A/l0)"))
+        }
+        (Some(e), Some(a)) => (e, a),
+    };
+    // Pa are large numbers: only finiteness bounds E, and k = E·A/l0 must be usable.
+    if !(youngs_modulus.is_finite() && youngs_modulus > 0.0) {
+        return Err(check.error("strut.youngs_modulus", format!("must be positive and finite, found {youngs_modulus}")));
+    }
+    let section_area = check.positive("strut.section_area", section_area)?;
+    let axial_damping = strut.axial_damping.unwrap_or(0.0);
+    check.finite("strut.axial_damping", &[axial_damping])?;
+    if axial_damping < 0.0 {
+        return Err(check.error("strut.axial_damping", format!("must not be negative, found {axial_damping}")));
+    }
+    let stiffness = youngs_modulus * section_area / strut.length;
+    if !(stiffness.is_finite() && stiffness <= MAX_STIFFNESS) {
+        return Err(check.error(
+            "strut.youngs_modulus",
+            format!("gives an axial stiffness E·A/l0 = {stiffness:e} N/m, above {MAX_STIFFNESS:e}"),
+        ));
+    }
+    Ok(Some(StrutElasticity { youngs_modulus, section_area, axial_damping }))
 }
 
 fn validate_chain(table: &ChainTable, check: &Checker) -> Result<Chain, GeometryError> {

@@ -224,6 +224,22 @@ pub fn point_influence(euler_rates: &Matrix3<f64>, r: &Vector3<f64>) -> Matrix3x
     g
 }
 
+/// E, ω and ω̇ (base axes) of a motion.
+pub fn angular_motion(motion: &Motion) -> (Matrix3<f64>, Vector3<f64>, Vector3<f64>) {
+    let e = euler_rate_matrix(motion.q[4], motion.q[5]);
+    let angle_rates = motion.qd.fixed_rows::<3>(3).into_owned();
+    let omega = e * angle_rates;
+    // ω̇ = E·θ̈ + Ė·θ̇, Ė from the rotating axes of the Euler factors.
+    let (sg, cg) = motion.q[5].sin_cos();
+    let yaw_axis = Vector3::z();
+    let pitch_axis = Vector3::new(-sg, cg, 0.0);
+    let roll_axis = e.column(0).into_owned();
+    let e_dot_theta = angle_rates[1] * (angle_rates[2] * yaw_axis).cross(&pitch_axis)
+        + angle_rates[0] * (angle_rates[2] * yaw_axis + angle_rates[1] * pitch_axis).cross(&roll_axis);
+    let alpha = e * motion.qdd.fixed_rows::<3>(3) + e_dot_theta;
+    (e, omega, alpha)
+}
+
 fn check_finite(motion: &Motion) -> Result<(), KinematicsError> {
     let groups = [(&motion.q, Key::Pose), (&motion.qd, Key::PoseRate), (&motion.qdd, Key::PoseAcceleration)];
     for (values, key) in groups {
@@ -256,17 +272,7 @@ impl Rig {
     pub fn kinematics(&self, motion: &Motion) -> Result<RigKinematics, KinematicsError> {
         check_finite(motion)?;
         let (o0, rot) = self.placement(&motion.q);
-        let e = euler_rate_matrix(motion.q[4], motion.q[5]);
-        let angle_rates = motion.qd.fixed_rows::<3>(3).into_owned();
-        let omega = e * angle_rates;
-        // ω̇ = E·θ̈ + Ė·θ̇, Ė from the rotating axes of the Euler factors.
-        let (sg, cg) = motion.q[5].sin_cos();
-        let yaw_axis = Vector3::z();
-        let pitch_axis = Vector3::new(-sg, cg, 0.0);
-        let roll_axis = e.column(0).into_owned();
-        let e_dot_theta = angle_rates[1] * (angle_rates[2] * yaw_axis).cross(&pitch_axis)
-            + angle_rates[0] * (angle_rates[2] * yaw_axis + angle_rates[1] * pitch_axis).cross(&roll_axis);
-        let alpha = e * motion.qdd.fixed_rows::<3>(3) + e_dot_theta;
+        let (e, omega, alpha) = angular_motion(motion);
         let linear_vel = motion.qd.fixed_rows::<3>(0).into_owned();
         let linear_acc = motion.qdd.fixed_rows::<3>(0).into_owned();
 

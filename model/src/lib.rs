@@ -9,6 +9,7 @@
 //! derivatives of these six numbers (Euler-angle rates, not body rates).
 
 pub mod dynamics;
+pub mod elastic;
 pub mod geometry;
 pub mod kinematics;
 pub mod mobility;
@@ -17,7 +18,7 @@ pub mod sample;
 pub mod signals;
 
 pub use dynamics::{Energies, Wrench};
-pub use geometry::{Chain, GeometryError, PlatformInertia, Rig, Strut};
+pub use geometry::{Chain, GeometryError, PlatformInertia, Rig, Strut, StrutElasticity};
 pub use kinematics::{KinematicsError, Motion, RigKinematics};
 
 /// A 128-bit fingerprint of the rig's numbers and the generator's version: equal fingerprints,
