@@ -254,3 +254,34 @@ fn long_names_and_long_lines_give_short_messages() {
     assert!(message.len() < 1000 && !message.contains('\n'), "{} bytes", message.len());
     assert_mentions(&message, &["line 1, column"]);
 }
+
+#[test]
+fn strut_elasticity_is_optional_and_validated() {
+    let mut table: toml::Table = DEFAULT_GEOMETRY.parse().unwrap();
+    let strut = table["strut"].as_table_mut().unwrap();
+    for key in ["youngs_modulus", "section_area", "axial_damping"] {
+        strut.remove(key);
+    }
+    let rigid = Rig::from_toml_str(&toml::to_string(&table).unwrap(), "x.toml").unwrap();
+    assert_eq!(rigid.strut.elasticity, None);
+    assert_eq!(rigid.strut.stiffness(), None);
+
+    let message = load_edited(|t| set(t, "strut.section_area", Value::Float(-1e-4)));
+    assert_mentions(&message, &["`strut.section_area`", "positive", "-0.0001"]);
+    let message = load_edited(|t| set(t, "strut.axial_damping", Value::Float(-3.0)));
+    assert_mentions(&message, &["`strut.axial_damping`", "negative"]);
+    let message = load_edited(|t| set(t, "strut.youngs_modulus", Value::Float(f64::NAN)));
+    assert_mentions(&message, &["`strut.youngs_modulus`", "finite"]);
+    let message = load_edited(|t| set(t, "strut.youngs_modulus", Value::Float(1e20)));
+    assert_mentions(&message, &["`strut.youngs_modulus`", "stiffness"]);
+    let message = load_edited(|t| {
+        t["strut"].as_table_mut().unwrap().remove("section_area");
+    });
+    assert_mentions(&message, &["`strut.section_area`", "is needed with strut.youngs_modulus"]);
+    let message = load_edited(|t| {
+        let strut = t["strut"].as_table_mut().unwrap();
+        strut.remove("section_area");
+        strut.remove("youngs_modulus");
+    });
+    assert_mentions(&message, &["`strut.axial_damping`", "needs strut.youngs_modulus"]);
+}
