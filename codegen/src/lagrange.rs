@@ -95,13 +95,13 @@ impl Equations {
     }
 }
 
-fn symbols<const N: usize>(g: &mut Graph, names: [&str; N], suffix: &str) -> [Expr; N] {
+pub(crate) fn symbols<const N: usize>(g: &mut Graph, names: [&str; N], suffix: &str) -> [Expr; N] {
     names.map(|name| g.symbol(&format!("{name}{suffix}")))
 }
 
 /// The Euler–Lagrange expressions `d/dt ∂L/∂ṗ − ∂L/∂p` for coordinates `p` with rates `ṗ`;
 /// `d_dt` is the total time derivative. Both gradients come from one reverse sweep.
-fn euler_lagrange<const N: usize>(
+pub(crate) fn euler_lagrange<const N: usize>(
     g: &mut Graph,
     lagrangian: Expr,
     p: &[Expr; N],
@@ -131,28 +131,11 @@ pub fn derive_for_lanes(rig: &Rig, matching: &[(usize, usize)]) -> Equations {
     let mut d_dt_q =
         Derivative::with_seeds(&g, q.into_iter().zip(inputs.q_dot).chain(inputs.q_dot.into_iter().zip(inputs.q_ddot)));
 
-    // Placement: O0 = home + (x, y, z); R = Rz(γ)·Ry(β)·Rx(α).
-    let home = vector::constant(&mut g, &rig.home);
-    let o0 = vector::add(&mut g, &home, &[q[0], q[1], q[2]]);
-    let axes: Vec<Mat3> = (0..3)
-        .map(|k| {
-            let (sin, cos) = (g.sin(q[3 + k]), g.cos(q[3 + k]));
-            vector::axis_rotation(&mut g, k, sin, cos)
-        })
-        .collect();
-    let rz_ry = vector::mat_mul(&mut g, &axes[2], &axes[1]);
-    let rotation = vector::mat_mul(&mut g, &rz_ry, &axes[0]);
+    let Placement { o0, axes, euler_axes, motion, .. } =
+        Placement::new(&mut g, rig, (&inputs.q, &inputs.q_dot, &inputs.q_ddot), &mut d_dt_q);
     let gravity = vector::constant(&mut g, &rig.gravity);
-
-    let euler_axes = base_euler_axes(&mut g, &axes);
-    // ω = E·θ̇ in base axes, and ω̇ by the time derivative.
-    let omega: Vec3 = std::array::from_fn(|i| {
-        let parts: Vec<Expr> = (0..3).map(|k| g.mul(euler_axes[k][i], inputs.q_dot[3 + k])).collect();
-        g.sum(parts)
-    });
-    let omega_dot = omega.map(|c| d_dt_q.apply(&mut g, c));
-    let motion = PlatformMotion::new(&mut g, rotation, &inputs.q_dot, &inputs.q_ddot, omega, omega_dot);
-    let mut generalized_force = rotation_equations(&mut g, &inputs, &axes, &mut d_dt_q);
+    let mut generalized_force =
+        rotation_equations(&mut g, (&inputs.q, &inputs.q_dot, &inputs.platform), &axes, &mut d_dt_q);
     // Forces the carried points need, and their moments about O0, summed and projected once.
     let zero = g.zero();
     let (mut point_forces, mut point_moments) = ([zero; 3], [zero; 3]);
@@ -205,13 +188,53 @@ pub fn derive_for_lanes(rig: &Rig, matching: &[(usize, usize)]) -> Equations {
         let projected = vector::dot(&mut g, &euler_axes[k], &point_moments);
         generalized_force[3 + k] = g.add(generalized_force[3 + k], projected);
     }
-    let generalized_load = generalized_load(&mut g, &inputs, &motion, &axes);
+    let generalized_load = generalized_load(&mut g, (&inputs.q_dot, &inputs.load), &motion, &axes);
     let generalized_force = std::array::from_fn(|k| g.sub(generalized_force[k], generalized_load[k]));
     Equations { graph: g, inputs, chains, generalized_force }
 }
 
+/// The platform's placement and motion in terms of q, q̇ and q̈.
+pub(crate) struct Placement {
+    /// O0 = home + (x, y, z).
+    pub(crate) o0: Vec3,
+    /// Rx(α), Ry(β), Rz(γ); R = Rz·Ry·Rx.
+    pub(crate) axes: Vec<Mat3>,
+    /// The columns of E in ω = E·θ̇.
+    pub(crate) euler_axes: [Vec3; 3],
+    pub(crate) motion: PlatformMotion,
+}
+
+impl Placement {
+    pub(crate) fn new(
+        g: &mut Graph,
+        rig: &Rig,
+        (q, q_dot, q_ddot): (&[Expr; 6], &[Expr; 6], &[Expr; 6]),
+        d_dt: &mut Derivative,
+    ) -> Placement {
+        let home = vector::constant(g, &rig.home);
+        let o0 = vector::add(g, &home, &[q[0], q[1], q[2]]);
+        let axes: Vec<Mat3> = (0..3)
+            .map(|k| {
+                let (sin, cos) = (g.sin(q[3 + k]), g.cos(q[3 + k]));
+                vector::axis_rotation(g, k, sin, cos)
+            })
+            .collect();
+        let rz_ry = vector::mat_mul(g, &axes[2], &axes[1]);
+        let rotation = vector::mat_mul(g, &rz_ry, &axes[0]);
+        let euler_axes = base_euler_axes(g, &axes);
+        // ω = E·θ̇ in base axes, and ω̇ by the time derivative.
+        let omega: Vec3 = std::array::from_fn(|i| {
+            let parts: Vec<Expr> = (0..3).map(|k| g.mul(euler_axes[k][i], q_dot[3 + k])).collect();
+            g.sum(parts)
+        });
+        let omega_dot = omega.map(|c| d_dt.apply(g, c));
+        let motion = PlatformMotion::new(g, rotation, q_dot, q_ddot, omega, omega_dot);
+        Placement { o0, axes, euler_axes, motion }
+    }
+}
+
 /// The platform's rotation and rates (base axes).
-struct PlatformMotion {
+pub(crate) struct PlatformMotion {
     rotation: Mat3,
     linear_velocity: Vec3,
     linear_acceleration: Vec3,
@@ -222,7 +245,14 @@ struct PlatformMotion {
 }
 
 impl PlatformMotion {
-    fn new(g: &mut Graph, rotation: Mat3, q_dot: &[Expr; 6], q_ddot: &[Expr; 6], omega: Vec3, omega_dot: Vec3) -> Self {
+    pub(crate) fn new(
+        g: &mut Graph,
+        rotation: Mat3,
+        q_dot: &[Expr; 6],
+        q_ddot: &[Expr; 6],
+        omega: Vec3,
+        omega_dot: Vec3,
+    ) -> Self {
         let squares = omega.map(|w| g.powi(w, 2));
         let speed2 = g.sum(squares);
         let relative_acceleration = std::array::from_fn(|i| {
@@ -250,7 +280,7 @@ impl PlatformMotion {
     }
 
     /// The point at `p` (platform axes): ṗ = ẋ + ω×r, p̈ = ẍ + ω̇×r + ω×(ω×r).
-    fn carry(&self, g: &mut Graph, o0: &Vec3, p: &Vec3) -> CarriedPoint {
+    pub(crate) fn carry(&self, g: &mut Graph, o0: &Vec3, p: &Vec3) -> CarriedPoint {
         let offset = vector::mat_vec(g, &self.rotation, p);
         let position = vector::add(g, o0, &offset);
         let swirl = vector::cross(g, &self.omega, &offset);
@@ -263,16 +293,16 @@ impl PlatformMotion {
 
 /// A point the platform carries: its offset r = R·p from O0 (base axes), position, velocity and
 /// acceleration.
-struct CarriedPoint {
-    offset: Vec3,
-    position: Vec3,
-    velocity: Vec3,
-    acceleration: Vec3,
+pub(crate) struct CarriedPoint {
+    pub(crate) offset: Vec3,
+    pub(crate) position: Vec3,
+    pub(crate) velocity: Vec3,
+    pub(crate) acceleration: Vec3,
 }
 
 /// The base-axis directions of the three Euler rotations, the columns of E in ω = E·θ̇:
 /// Rz·Ry·x for roll, Rz·y for pitch, z for yaw.
-fn base_euler_axes(g: &mut Graph, axes: &[Mat3]) -> [Vec3; 3] {
+pub(crate) fn base_euler_axes(g: &mut Graph, axes: &[Mat3]) -> [Vec3; 3] {
     let (zero, one) = (g.zero(), g.one());
     let rz_ry = vector::mat_mul(g, &axes[2], &axes[1]);
     [[rz_ry[0][0], rz_ry[1][0], rz_ry[2][0]], [axes[2][0][1], axes[2][1][1], zero], [zero, zero, one]]
@@ -293,10 +323,14 @@ fn body_omega(g: &mut Graph, axes: &[Mat3], angle_rates: [Expr; 3]) -> Vec3 {
 }
 
 /// `E_q` of the platform's rotational energy about its CoM, ½ω_bᵀ·I·ω_b (I in platform axes).
-fn rotation_equations(g: &mut Graph, inputs: &Inputs, axes: &[Mat3], d_dt: &mut Derivative) -> [Expr; 6] {
-    let [_, _, _, _, ixx, iyy, izz, ixy, ixz, iyz] = inputs.platform;
+pub(crate) fn rotation_equations(
+    g: &mut Graph,
+    (q, qd, platform): (&[Expr; 6], &[Expr; 6], &[Expr; 10]),
+    axes: &[Mat3],
+    d_dt: &mut Derivative,
+) -> [Expr; 6] {
+    let [_, _, _, _, ixx, iyy, izz, ixy, ixz, iyz] = *platform;
     let inertia = [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]];
-    let qd = inputs.q_dot;
     let omega_body = body_omega(g, axes, [qd[3], qd[4], qd[5]]);
     // Term by term: each product of two rates once.
     let half = g.constant(0.5);
@@ -309,14 +343,19 @@ fn rotation_equations(g: &mut Graph, inputs: &Inputs, axes: &[Mat3], d_dt: &mut 
         }
     }
     let kinetic = g.sum(terms);
-    euler_lagrange(g, kinetic, &inputs.q, &inputs.q_dot, d_dt)
+    euler_lagrange(g, kinetic, q, qd, d_dt)
 }
 
 /// The generalized load: the q̇-gradient of the load's power (R·f)·ẋ + m·ω_b.
-fn generalized_load(g: &mut Graph, inputs: &Inputs, motion: &PlatformMotion, axes: &[Mat3]) -> [Expr; 6] {
-    let qd = inputs.q_dot;
-    let force = [inputs.load[0], inputs.load[1], inputs.load[2]];
-    let moment = [inputs.load[3], inputs.load[4], inputs.load[5]];
+pub(crate) fn generalized_load(
+    g: &mut Graph,
+    (qd, load): (&[Expr; 6], &[Expr; 6]),
+    motion: &PlatformMotion,
+    axes: &[Mat3],
+) -> [Expr; 6] {
+    let qd = *qd;
+    let force = [load[0], load[1], load[2]];
+    let moment = [load[3], load[4], load[5]];
     let force_base = vector::mat_vec(g, &motion.rotation, &force);
     let force_power = vector::dot(g, &force_base, &motion.linear_velocity);
     let omega_body = body_omega(g, axes, [qd[3], qd[4], qd[5]]);
@@ -383,10 +422,10 @@ impl ChainNumbers {
 }
 
 /// Symbols of a point's own coordinates: p, its rate and acceleration.
-struct PointSpace {
-    p: Vec3,
-    p_dot: Vec3,
-    p_ddot: Vec3,
+pub(crate) struct PointSpace {
+    pub(crate) p: Vec3,
+    pub(crate) p_dot: Vec3,
+    pub(crate) p_ddot: Vec3,
 }
 
 /// One chain's results in `U` coordinates.
@@ -403,7 +442,7 @@ struct ChainLocal {
 }
 
 impl PointSpace {
-    fn new(g: &mut Graph) -> PointSpace {
+    pub(crate) fn new(g: &mut Graph) -> PointSpace {
         PointSpace {
             p: symbols(g, ["point_x", "point_y", "point_z"], ""),
             p_dot: symbols(g, ["point_x", "point_y", "point_z"], "_dot"),
@@ -412,20 +451,25 @@ impl PointSpace {
     }
 
     /// d/dt in point coordinates, with `extra` seeds.
-    fn d_dt(&self, g: &Graph, extra: impl IntoIterator<Item = (Expr, Expr)>) -> Derivative {
+    pub(crate) fn d_dt(&self, g: &Graph, extra: impl IntoIterator<Item = (Expr, Expr)>) -> Derivative {
         let seeds = self.p.into_iter().zip(self.p_dot).chain(self.p_dot.into_iter().zip(self.p_ddot));
         Derivative::with_seeds(g, seeds.chain(extra))
     }
 
     /// The substitution of the carried point `point` for the point symbols.
-    fn at(&self, g: &Graph, point: &CarriedPoint) -> Substitution {
+    pub(crate) fn at(&self, g: &Graph, point: &CarriedPoint) -> Substitution {
+        Substitution::new(g, self.pairs(point))
+    }
+
+    /// The point symbols and what `point` puts in their place.
+    pub(crate) fn pairs(&self, point: &CarriedPoint) -> impl Iterator<Item = (Expr, Expr)> {
         let pairs = self.p.into_iter().zip(point.position);
         let pairs = pairs.chain(self.p_dot.into_iter().zip(point.velocity));
-        Substitution::new(g, pairs.chain(self.p_ddot.into_iter().zip(point.acceleration)))
+        pairs.chain(self.p_ddot.into_iter().zip(point.acceleration))
     }
 
     /// `E_C` of the CoM's Lagrangian ½m|Ċ|² + m·g·C: the force the platform's mass needs at C.
-    fn com_force(&self, g: &mut Graph, mass: Expr, gravity: &Vec3) -> Vec3 {
+    pub(crate) fn com_force(&self, g: &mut Graph, mass: Expr, gravity: &Vec3) -> Vec3 {
         let speed2 = vector::dot(g, &self.p_dot, &self.p_dot);
         let half_mass = g.constant(0.5);
         let half_mass = g.mul(half_mass, mass);

@@ -9,6 +9,7 @@
 //! - [`report`]: operation counts.
 
 pub mod calculus;
+pub mod elastic;
 pub mod emit;
 pub mod expr;
 pub mod lagrange;

@@ -186,7 +186,9 @@ impl Model {
         match Self::real_signal(vr)? {
             Role::Input => {}
             Role::Parameter if settable == Settable::InputsAndParameters => {}
-            Role::Parameter | Role::Time | Role::Output => return Err(AccessError::NotSettable(vr)),
+            Role::Parameter | Role::Time | Role::Output | Role::State | Role::Local => {
+                return Err(AccessError::NotSettable(vr))
+            }
         }
         self.values[vr as usize] = value;
         self.dirty = true;

@@ -17,6 +17,10 @@ pub enum Role {
     Output,
     /// Fixed for a run; settable before it starts.
     Parameter,
+    /// A continuous state of the model (or a state's derivative, which `derivative_of` names).
+    State,
+    /// Computed and readable, neither an input nor an output (a state derivative).
+    Local,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -39,6 +43,9 @@ pub enum Quantity {
     Torque,
     Mass,
     Inertia,
+    Frequency,
+    Stiffness,
+    Damping,
     Dimensionless,
 }
 
@@ -59,7 +66,7 @@ pub const DEGREES_PER_RADIAN: f64 = 180.0 / std::f64::consts::PI;
 
 impl Quantity {
     /// Every quantity that has a unit.
-    pub const WITH_UNITS: [Quantity; 11] = [
+    pub const WITH_UNITS: [Quantity; 14] = [
         Quantity::Time,
         Quantity::Length,
         Quantity::Velocity,
@@ -71,6 +78,9 @@ impl Quantity {
         Quantity::Torque,
         Quantity::Mass,
         Quantity::Inertia,
+        Quantity::Frequency,
+        Quantity::Stiffness,
+        Quantity::Damping,
     ];
 
     /// The quantity's name (`AngularVelocity`), None for a pure number.
@@ -87,6 +97,9 @@ impl Quantity {
             Quantity::Torque => "Torque",
             Quantity::Mass => "Mass",
             Quantity::Inertia => "Inertia",
+            Quantity::Frequency => "Frequency",
+            Quantity::Stiffness => "TranslationalSpringConstant",
+            Quantity::Damping => "TranslationalDampingConstant",
             Quantity::Dimensionless => unreachable!("has no unit"),
         })
     }
@@ -105,6 +118,9 @@ impl Quantity {
             Quantity::Torque => unit("N.m", 1, 2, -2, 0, None),
             Quantity::Mass => unit("kg", 1, 0, 0, 0, None),
             Quantity::Inertia => unit("kg.m2", 1, 2, 0, 0, None),
+            Quantity::Frequency => unit("Hz", 0, 0, -1, 0, None),
+            Quantity::Stiffness => unit("N/m", 1, 0, -2, 0, None),
+            Quantity::Damping => unit("N.s/m", 1, 0, -1, 0, None),
             Quantity::Dimensionless => return None,
         })
     }
@@ -139,15 +155,26 @@ pub enum Key {
     WithinStroke,
     Platform,
     MaxJacobianCondition,
+    /// The elastic model's actual pose, its rate and acceleration (states and a derivative).
+    ActualPose,
+    ActualPoseRate,
+    ActualPoseAcceleration,
+    PoseError,
+    StrutTension,
+    NaturalFrequency,
+    Spring,
+    IntegratorTolerance,
 }
 
 /// Who the members of a group are.
 #[derive(Clone, Copy, Debug)]
 pub enum Members {
     One(&'static str),
-    /// One per pose coordinate: x, y, z, roll, pitch, yaw with `suffix` (`pitch_dot`);
-    /// translations have the group's quantity, rotations its rotational counterpart.
+    /// One per pose coordinate: x, y, z, roll, pitch, yaw between `prefix` and `suffix`
+    /// (`pitch_dot`, `pose_error_x`); translations have the group's quantity, rotations its
+    /// rotational counterpart.
     Pose {
+        prefix: &'static str,
         suffix: &'static str,
     },
     /// Three forces then three moments, named `{prefix}{Fx,Fy,Fz,Mx,My,Mz}`.
@@ -369,17 +396,37 @@ fn axis_meaning(group: &Group, member: usize) -> String {
 fn member_name(group: &Group, member: usize) -> String {
     match group.members {
         Members::One(name) => name.to_string(),
-        Members::Pose { suffix } => format!("{}{suffix}", POSE_AXES[member].0),
+        Members::Pose { prefix, suffix } => format!("{prefix}{}{suffix}", POSE_AXES[member].0),
         Members::Wrench { prefix } => format!("{prefix}{}", WRENCH_AXES[member].0),
         Members::Chains { prefix, suffix } => format!("{prefix}{}{suffix}", member + 1),
         Members::Listed(list) => list[member].name.to_string(),
     }
 }
 
+/// A value that must be positive: 0 is its (exclusive) bound, declared as the minimum.
+const fn positive(name: &'static str, quantity: Quantity, description: &'static str) -> Listed {
+    Listed { name, quantity, description, min: Some(0.0) }
+}
+
+const fn real(name: &'static str, quantity: Quantity, description: &'static str) -> Listed {
+    Listed { name, quantity, description, min: None }
+}
+
+const fn group(
+    key: Key,
+    members: Members,
+    role: Role,
+    quantity: Quantity,
+    description: &'static str,
+    depends_on: &'static [Key],
+) -> Group {
+    Group { key, members, role, kind: Kind::Real, quantity, description, depends_on }
+}
+
 /// The rigid model: inputs the platform's pose, rates, accelerations and the load; outputs the
 /// slider motion and driving forces; parameters the platform's inertial values.
 pub mod rigid {
-    use super::{Group, Key, Kind, Listed, Members, Quantity, Role, Table};
+    use super::{group, positive, real, Group, Key, Kind, Listed, Members, Quantity, Role, Table};
 
     const MOTION: &[Key] = &[Key::Pose, Key::PoseRate, Key::PoseAcceleration];
     const EVERYTHING: &[Key] =
@@ -399,46 +446,43 @@ pub mod rigid {
         real("platform_Iyz", Quantity::Inertia, "product of inertia about the CoM, platform axes"),
     ];
 
-    /// A value that must be positive: 0 is its (exclusive) bound, declared as the minimum.
-    const fn positive(name: &'static str, quantity: Quantity, description: &'static str) -> Listed {
-        Listed { name, quantity, description, min: Some(0.0) }
-    }
-
-    const fn real(name: &'static str, quantity: Quantity, description: &'static str) -> Listed {
-        Listed { name, quantity, description, min: None }
-    }
-
-    const fn group(
-        key: Key,
-        members: Members,
-        role: Role,
-        quantity: Quantity,
-        description: &'static str,
-        depends_on: &'static [Key],
-    ) -> Group {
-        Group { key, members, role, kind: Kind::Real, quantity, description, depends_on }
-    }
+    pub const TIME_GROUP: Group =
+        group(Key::Time, Members::One("time"), Role::Time, Quantity::Time, "simulation time", &[]);
+    pub const POSE_GROUP: Group =
+        group(Key::Pose, Members::Pose { prefix: "", suffix: "" }, Role::Input, Quantity::Length, "pose: {}", &[]);
+    pub const POSE_RATE_GROUP: Group = group(
+        Key::PoseRate,
+        Members::Pose { prefix: "", suffix: "_dot" },
+        Role::Input,
+        Quantity::Velocity,
+        "rate of {}",
+        &[],
+    );
+    pub const POSE_ACCELERATION_GROUP: Group = group(
+        Key::PoseAcceleration,
+        Members::Pose { prefix: "", suffix: "_ddot" },
+        Role::Input,
+        Quantity::Acceleration,
+        "acceleration of {}",
+        &[],
+    );
+    pub const LOAD_GROUP: Group = group(
+        Key::Load,
+        Members::Wrench { prefix: "load_" },
+        Role::Input,
+        Quantity::Force,
+        "aerodynamic load on the model: {}",
+        &[],
+    );
+    pub const PLATFORM_GROUP: Group =
+        group(Key::Platform, Members::Listed(PLATFORM), Role::Parameter, Quantity::Mass, "{}", &[]);
 
     pub const TABLE: Table = Table(&[
-        group(Key::Time, Members::One("time"), Role::Time, Quantity::Time, "simulation time", &[]),
-        group(Key::Pose, Members::Pose { suffix: "" }, Role::Input, Quantity::Length, "pose: {}", &[]),
-        group(Key::PoseRate, Members::Pose { suffix: "_dot" }, Role::Input, Quantity::Velocity, "rate of {}", &[]),
-        group(
-            Key::PoseAcceleration,
-            Members::Pose { suffix: "_ddot" },
-            Role::Input,
-            Quantity::Acceleration,
-            "acceleration of {}",
-            &[],
-        ),
-        group(
-            Key::Load,
-            Members::Wrench { prefix: "load_" },
-            Role::Input,
-            Quantity::Force,
-            "aerodynamic load on the model: {}",
-            &[],
-        ),
+        TIME_GROUP,
+        POSE_GROUP,
+        POSE_RATE_GROUP,
+        POSE_ACCELERATION_GROUP,
+        LOAD_GROUP,
         group(
             Key::SliderPosition,
             Members::Chains { prefix: "L", suffix: "" },
@@ -498,7 +542,7 @@ pub mod rigid {
             description: "false while a slider is outside the stroke of its geometry file (logged once per excursion)",
             depends_on: &[Key::Pose],
         },
-        group(Key::Platform, Members::Listed(PLATFORM), Role::Parameter, Quantity::Mass, "{}", &[]),
+        PLATFORM_GROUP,
         group(
             Key::MaxJacobianCondition,
             Members::Listed(MAX_CONDITION),
@@ -576,6 +620,167 @@ pub mod rigid {
     }
 }
 
+/// The elastic-strut model: the rigid model's inputs as the commanded motion; states the actual
+/// pose and its rate; outputs the slider forces, the commanded slider positions, the pose
+/// error, the strut tensions and the natural frequencies.
+pub mod elastic {
+    use super::{group, positive, rigid, Group, Key, Kind, Listed, Members, Quantity, Role, Table};
+
+    const STATE: &[Key] = &[Key::ActualPose, Key::ActualPoseRate];
+    const EVERYTHING: &[Key] = &[
+        Key::Pose,
+        Key::PoseRate,
+        Key::PoseAcceleration,
+        Key::Load,
+        Key::ActualPose,
+        Key::ActualPoseRate,
+        Key::Platform,
+        Key::Spring,
+    ];
+
+    pub const SPRING: &[Listed] = &[
+        positive("strut_stiffness", Quantity::Stiffness, "axial stiffness k = E·A/l0 of each strut"),
+        Listed {
+            name: "strut_damping",
+            quantity: Quantity::Damping,
+            description: "axial damping c of each strut (Rayleigh, D = ½·c·Σl̇²)",
+            min: Some(0.0),
+        },
+    ];
+
+    const TOLERANCE: &[Listed] = &[Listed {
+        name: "integrator_tolerance",
+        quantity: Quantity::Dimensionless,
+        description: "relative tolerance of the co-simulation integrator (embedded Runge–Kutta 5(4))",
+        min: Some(0.0),
+    }];
+
+    pub const TABLE: Table = Table(&[
+        rigid::TIME_GROUP,
+        rigid::POSE_GROUP,
+        rigid::POSE_RATE_GROUP,
+        rigid::POSE_ACCELERATION_GROUP,
+        rigid::LOAD_GROUP,
+        group(
+            Key::SliderPosition,
+            Members::Chains { prefix: "L", suffix: "" },
+            Role::Output,
+            Quantity::Length,
+            "commanded slider {} position along its rail (rigid inverse kinematics of the commanded pose)",
+            &[Key::Pose],
+        ),
+        group(
+            Key::SliderForce,
+            Members::Chains { prefix: "F", suffix: "" },
+            Role::Output,
+            Quantity::Force,
+            "actuator force on slider {} along its rail direction",
+            EVERYTHING,
+        ),
+        group(
+            Key::PoseError,
+            Members::Pose { prefix: "pose_error_", suffix: "" },
+            Role::Output,
+            Quantity::Length,
+            "actual − commanded pose: {}",
+            &[Key::Pose, Key::ActualPose],
+        ),
+        group(
+            Key::StrutTension,
+            Members::Chains { prefix: "N", suffix: "" },
+            Role::Output,
+            Quantity::Force,
+            "axial tension of strut {} (positive when stretched)",
+            &[Key::Pose, Key::PoseRate, Key::ActualPose, Key::ActualPoseRate, Key::Spring],
+        ),
+        group(
+            Key::NaturalFrequency,
+            Members::Chains { prefix: "natural_frequency_", suffix: "" },
+            Role::Output,
+            Quantity::Frequency,
+            "natural frequency {} (ascending) of the struts' stiffness against the rig's mass matrix at the current state",
+            &[Key::Pose, Key::ActualPose, Key::Platform, Key::Spring],
+        ),
+        Group {
+            key: Key::Reachable,
+            members: Members::One("reachable"),
+            role: Role::Output,
+            kind: Kind::Boolean,
+            quantity: Quantity::Dimensionless,
+            description:
+                "false when the inputs or the state have no valid solution; the Real outputs then hold their last valid values",
+            depends_on: EVERYTHING,
+        },
+        Group {
+            key: Key::WithinStroke,
+            members: Members::One("within_stroke"),
+            role: Role::Output,
+            kind: Kind::Boolean,
+            quantity: Quantity::Dimensionless,
+            description: "false while a slider is outside the stroke of its geometry file (logged once per excursion)",
+            depends_on: &[Key::Pose],
+        },
+        group(
+            Key::ActualPose,
+            Members::Pose { prefix: "actual_", suffix: "" },
+            Role::State,
+            Quantity::Length,
+            "actual pose of the elastic platform: {}",
+            &[],
+        ),
+        group(
+            Key::ActualPoseRate,
+            Members::Pose { prefix: "actual_", suffix: "_dot" },
+            Role::State,
+            Quantity::Velocity,
+            "rate of the actual {}",
+            &[],
+        ),
+        group(
+            Key::ActualPoseAcceleration,
+            Members::Pose { prefix: "actual_", suffix: "_ddot" },
+            Role::Local,
+            Quantity::Acceleration,
+            "acceleration of the actual {}",
+            EVERYTHING,
+        ),
+        rigid::PLATFORM_GROUP,
+        group(Key::Spring, Members::Listed(SPRING), Role::Parameter, Quantity::Stiffness, "{}", &[]),
+        group(
+            Key::IntegratorTolerance,
+            Members::Listed(TOLERANCE),
+            Role::Parameter,
+            Quantity::Dimensionless,
+            "{}",
+            &[],
+        ),
+    ]);
+
+    /// The group whose members are the derivatives of `key`'s members.
+    pub const fn derivative(key: Key) -> Option<Key> {
+        match key {
+            Key::ActualPose => Some(Key::ActualPoseRate),
+            Key::ActualPoseRate => Some(Key::ActualPoseAcceleration),
+            _ => None,
+        }
+    }
+
+    pub const TIME: usize = TABLE.index(Key::Time);
+    pub const INPUTS: std::ops::Range<usize> = TABLE.range(Key::Pose).start..TABLE.range(Key::Load).end;
+    pub const REACHABLE: usize = TABLE.index(Key::Reachable);
+    pub const WITHIN_STROKE: usize = TABLE.index(Key::WithinStroke);
+    pub const PLATFORM_PARAMETERS: std::ops::Range<usize> = TABLE.range(Key::Platform);
+    pub const SPRING_PARAMETERS: std::ops::Range<usize> = TABLE.range(Key::Spring);
+    pub const INTEGRATOR_TOLERANCE: usize = TABLE.index(Key::IntegratorTolerance);
+    pub const STATES: std::ops::Range<usize> = TABLE.range(Key::ActualPose).start..TABLE.range(Key::ActualPoseRate).end;
+    pub const SIGNALS: usize = TABLE.len();
+    const _: () = assert!(STATE.len() == 2);
+
+    /// What an elastic CSV holds after the rigid columns.
+    pub const CSV_GROUPS: [Key; 5] =
+        [Key::SliderForce, Key::PoseError, Key::StrutTension, Key::NaturalFrequency, Key::ActualPose];
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -597,6 +802,23 @@ mod tests {
         assert_eq!(t.find("pitch_ddot"), Some(17));
         assert_eq!(names[62], "max_jacobian_condition");
         assert_eq!(t.name(63), None);
+    }
+
+    #[test]
+    fn the_elastic_table_shares_the_rigid_inputs() {
+        let (e, r) = (elastic::TABLE, rigid::TABLE);
+        for index in rigid::INPUTS.start - 1..rigid::INPUTS.end {
+            assert_eq!(e.signal(index), r.signal(index));
+        }
+        assert_eq!(e.name(e.range(Key::PoseError).start + 4).unwrap(), "pose_error_pitch");
+        assert_eq!(e.signal(e.find("pose_error_pitch").unwrap()).unwrap().quantity, Quantity::Angle);
+        assert_eq!(e.name(elastic::STATES.start).unwrap(), "actual_x");
+        assert_eq!(e.name(elastic::STATES.end - 1).unwrap(), "actual_yaw_dot");
+        assert_eq!(e.name(e.range(Key::NaturalFrequency).end - 1).unwrap(), "natural_frequency_6");
+        assert_eq!(e.names(Key::Spring), ["strut_stiffness", "strut_damping"]);
+        assert_eq!(e.name(elastic::SIGNALS - 1).unwrap(), "integrator_tolerance");
+        let names: std::collections::HashSet<String> = e.signals().into_iter().map(|s| s.name).collect();
+        assert_eq!(names.len(), elastic::SIGNALS, "names are unique");
     }
 
     #[test]

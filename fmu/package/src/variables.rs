@@ -12,6 +12,8 @@ pub enum Causality {
     Output,
     /// Settable before initialization (variability fixed).
     Parameter,
+    /// Neither input nor output: states and their derivatives.
+    Local,
 }
 
 impl Causality {
@@ -22,6 +24,7 @@ impl Causality {
             Causality::Input => "input",
             Causality::Output => "output",
             Causality::Parameter => "parameter",
+            Causality::Local => "local",
         }
     }
 }
@@ -55,6 +58,7 @@ pub fn table() -> Vec<Variable> {
                 Role::Input => Causality::Input,
                 Role::Output => Causality::Output,
                 Role::Parameter => Causality::Parameter,
+                Role::State | Role::Local => Causality::Local,
             },
             name: s.name,
             kind: s.kind,

@@ -1,0 +1,279 @@
+//! The elastic-strut model's Lagrange equations, built symbolically.
+//!
+//! The platform's actual pose q is the coordinate; the sliders are rheonomic (s, ṡ, s̈ given).
+//! As in the rigid model, each part of `L = K − P` depends on the platform through one carried
+//! point (its CoM, or a chain's universal joint U) or through its orientation alone, so each
+//! part's Euler–Lagrange expressions are derived once in its point's coordinates and pulled
+//! back with `∂p/∂q = [1, e_k × r]`. A chain's Lagrangian in U, with the slider position σ as a
+//! given function of time:
+//!
+//! - strut CoM G = S + f·l0·n, n = (U − S)/l, l = |U − S|: `½m_t|Ġ|² + ½I_t|ṅ|²`;
+//! - slider `½m_s·σ̇²` (it matters only for the slider force);
+//! - gravity on both, the spring `½k(l − l0)²`, and Rayleigh's `D = ½c·l̇²`.
+//!
+//! The residual `R(q̈) = E_q[L] + ∂D/∂q̇ − Q_load` is linear in q̈: `M = ∂R/∂q̈` and
+//! `M·q̈ = −R(0)`. The slider forces `F_i = E_σi[L] + ∂D/∂σ̇_i` read q̈ and are computed after
+//! the solve.
+
+use psu6_model::signals::{elastic::TABLE, rigid, Key};
+use psu6_model::Rig;
+
+use crate::calculus::{self, Derivative, Substitution};
+use crate::expr::{Expr, Graph};
+use crate::lagrange::{euler_lagrange, generalized_load, rotation_equations, symbols, Placement, PointSpace};
+use crate::vector::{self, Vec3};
+
+/// The symbols the generated elastic code reads.
+pub struct ElasticInputs {
+    /// The actual pose and its rate (the state).
+    pub q: [Expr; 6],
+    pub q_dot: [Expr; 6],
+    /// The actual acceleration: read only after the solve, by the slider forces.
+    pub q_ddot: [Expr; 6],
+    /// The sliders' commanded motion.
+    pub s: [Expr; 6],
+    pub s_dot: [Expr; 6],
+    pub s_ddot: [Expr; 6],
+    pub load: [Expr; 6],
+    pub platform: [Expr; 10],
+    /// Stiffness k and damping c.
+    pub spring: [Expr; 2],
+}
+
+impl ElasticInputs {
+    fn new(g: &mut Graph) -> ElasticInputs {
+        let mut named = |names: Vec<String>| -> Vec<Expr> { names.iter().map(|name| g.symbol(name)).collect() };
+        let six = |v: Vec<Expr>| -> [Expr; 6] { v.try_into().expect("six members") };
+        ElasticInputs {
+            q: six(named(TABLE.names(Key::ActualPose))),
+            q_dot: six(named(TABLE.names(Key::ActualPoseRate))),
+            q_ddot: six(named(TABLE.names(Key::ActualPoseAcceleration))),
+            s: six(named(rigid::TABLE.names(Key::SliderPosition))),
+            s_dot: six(named(rigid::TABLE.names(Key::SliderVelocity))),
+            s_ddot: six(named(rigid::TABLE.names(Key::SliderAcceleration))),
+            load: six(named(TABLE.names(Key::Load))),
+            platform: named(TABLE.names(Key::Platform)).try_into().expect("ten platform values"),
+            spring: named(TABLE.names(Key::Spring)).try_into().expect("two spring values"),
+        }
+    }
+
+    /// Each group's argument name, its symbols and their labels (the names users know), q̈ last.
+    pub fn groups(&self) -> Vec<(&'static str, &[Expr])> {
+        vec![
+            ("q", &self.q[..]),
+            ("q_dot", &self.q_dot[..]),
+            ("s", &self.s[..]),
+            ("s_dot", &self.s_dot[..]),
+            ("s_ddot", &self.s_ddot[..]),
+            ("load", &self.load[..]),
+            ("platform", &self.platform[..]),
+            ("spring", &self.spring[..]),
+            ("q_ddot", &self.q_ddot[..]),
+        ]
+    }
+}
+
+/// Everything the emitter needs.
+pub struct ElasticEquations {
+    pub graph: Graph,
+    pub inputs: ElasticInputs,
+    /// `M[j][k] = ∂R_j/∂q̈_k`, for j ≤ k (the lower triangle mirrors it).
+    pub mass_matrix: [[Expr; 6]; 6],
+    /// `−R(q̈ = 0)`: M·q̈ equals it.
+    pub generalized_force: [Expr; 6],
+    /// Slider forces, in terms of q̈ among the rest.
+    pub forces: [Expr; 6],
+    pub tensions: [Expr; 6],
+    /// Squared strut lengths, for the guard against a collapsed strut.
+    pub length_squared: [Expr; 6],
+    /// Row i: ∇l_i in q.
+    pub length_gradients: [[Expr; 6]; 6],
+}
+
+impl ElasticEquations {
+    /// The results computed before the solve.
+    pub fn first_stage(&self) -> Vec<Expr> {
+        let mut roots: Vec<Expr> =
+            (0..6).flat_map(|j| (j..6).map(move |k| (j, k))).map(|(j, k)| self.mass_matrix[j][k]).collect();
+        roots.extend(self.generalized_force);
+        roots.extend(self.tensions);
+        roots
+    }
+}
+
+/// One chain's results in U coordinates, σ the slider position.
+struct ChainLocal {
+    length_squared: Expr,
+    n: Vec3,
+    tension: Expr,
+    /// `E_U[L_i] + ∂D/∂U̇`: the force the chain needs at U.
+    joint_force: Vec3,
+    /// `E_σ[L_i] + ∂D/∂σ̇`.
+    slider_force: Expr,
+}
+
+struct SliderSymbols {
+    sigma: Expr,
+    sigma_dot: Expr,
+    sigma_ddot: Expr,
+}
+
+fn chain_local(
+    g: &mut Graph,
+    rig: &Rig,
+    k: usize,
+    space: &PointSpace,
+    slider: &SliderSymbols,
+    spring: [Expr; 2],
+) -> ChainLocal {
+    let chain = &rig.chains[k];
+    let strut = &rig.strut;
+    let (l0, f, m_t, i_t, m_s) =
+        (strut.length, strut.com_fraction, strut.mass, strut.transverse_inertia, rig.slider_mass);
+    let SliderSymbols { sigma, sigma_dot, sigma_ddot } = *slider;
+    let [stiffness, damping] = spring;
+    let direction = vector::constant(g, &chain.rail_direction);
+    let rail_point = vector::constant(g, &chain.rail_point);
+
+    // w = U − S, S = P + σ·d.
+    let along = vector::scale(g, sigma, &direction);
+    let slider_point = vector::add(g, &rail_point, &along);
+    let w = vector::sub(g, &space.p, &slider_point);
+    let slide = vector::scale(g, sigma_dot, &direction);
+    let w_dot = vector::sub(g, &space.p_dot, &slide);
+    let length_squared = vector::dot(g, &w, &w);
+    let length = g.sqrt(length_squared);
+    let one = g.one();
+    let inverse_length = g.div(one, length);
+    let n = vector::scale(g, inverse_length, &w);
+    let length_rate = vector::dot(g, &n, &w_dot);
+    let radial = vector::scale(g, length_rate, &n);
+    let across = vector::sub(g, &w_dot, &radial);
+    let n_dot = vector::scale(g, inverse_length, &across);
+
+    // K = ½m_s·σ̇² + ½m_t·|σ̇·d + f·l0·ṅ|² + ½I_t·|ṅ|², expanded.
+    let n_dot2 = vector::dot(g, &n_dot, &n_dot);
+    let d_n_dot = vector::dot(g, &direction, &n_dot);
+    let sigma_dot2 = g.powi(sigma_dot, 2);
+    let reach = f * l0;
+    let a = g.constant(0.5 * (m_s + m_t));
+    let b = g.constant(m_t * reach);
+    let c = g.constant(0.5 * (m_t * reach * reach + i_t));
+    let cross_term = g.mul(sigma_dot, d_n_dot);
+    let kinetic_terms = [g.mul(a, sigma_dot2), g.mul(b, cross_term), g.mul(c, n_dot2)];
+    let kinetic = g.sum(kinetic_terms);
+    // P = −(m_s + m_t)(g·d)·σ − m_t·f·l0·(g·n) + ½k(l − l0)², constants dropped.
+    let gravity = rig.gravity;
+    let rail_weight = g.constant(-(m_s + m_t) * gravity.dot(&chain.rail_direction));
+    let swing_weight = vector::constant(g, &(-m_t * reach * gravity));
+    let rail_term = g.mul(rail_weight, sigma);
+    let swing_term = vector::dot(g, &swing_weight, &n);
+    let rest = g.constant(l0);
+    let stretch = g.sub(length, rest);
+    let half = g.constant(0.5);
+    let half_k = g.mul(half, stiffness);
+    let stretch2 = g.powi(stretch, 2);
+    let spring_energy = g.mul(half_k, stretch2);
+    let potential_terms = [rail_term, swing_term, spring_energy];
+    let potential = g.sum(potential_terms);
+    let lagrangian = g.sub(kinetic, potential);
+
+    // Rayleigh: D = ½c·l̇², its rate gradients by the same reverse sweep as L's.
+    let half_c = g.mul(half, damping);
+    let rate2 = g.powi(length_rate, 2);
+    let dissipation = g.mul(half_c, rate2);
+    let rates: Vec<Expr> = space.p_dot.iter().copied().chain([sigma_dot]).collect();
+    let dissipation_gradient = calculus::gradient(g, dissipation, &rates);
+
+    let mut d_dt = space.d_dt(g, [(sigma, sigma_dot), (sigma_dot, sigma_ddot)]);
+    let direct = euler_lagrange(g, lagrangian, &space.p, &space.p_dot, &mut d_dt);
+    let joint_force = std::array::from_fn(|i| g.add(direct[i], dissipation_gradient[i]));
+    let [along_rail] = euler_lagrange(g, lagrangian, &[sigma], &[sigma_dot], &mut d_dt);
+    let slider_force = g.add(along_rail, dissipation_gradient[3]);
+    let spring_force = g.mul(stiffness, stretch);
+    let damper_force = g.mul(damping, length_rate);
+    let tension = g.add(spring_force, damper_force);
+    ChainLocal { length_squared, n, tension, joint_force, slider_force }
+}
+
+/// Builds the elastic equations of `rig`, every geometric number folded in; the platform's
+/// inertial values, k and c stay symbols.
+pub fn derive_elastic(rig: &Rig) -> ElasticEquations {
+    let mut g = Graph::new();
+    let inputs = ElasticInputs::new(&mut g);
+    let (q, q_dot, q_ddot) = (inputs.q, inputs.q_dot, inputs.q_ddot);
+    let seeds = q.into_iter().zip(q_dot).chain(q_dot.into_iter().zip(q_ddot));
+    let sliders = inputs.s.into_iter().zip(inputs.s_dot).chain(inputs.s_dot.into_iter().zip(inputs.s_ddot));
+    let mut d_dt_q = Derivative::with_seeds(&g, seeds.chain(sliders));
+    let Placement { o0, axes, euler_axes, motion } = Placement::new(&mut g, rig, (&q, &q_dot, &q_ddot), &mut d_dt_q);
+    let gravity = vector::constant(&mut g, &rig.gravity);
+    let mut residual = rotation_equations(&mut g, (&q, &q_dot, &inputs.platform), &axes, &mut d_dt_q);
+
+    let zero = g.zero();
+    let (mut point_forces, mut point_moments) = ([zero; 3], [zero; 3]);
+    let space = PointSpace::new(&mut g);
+    let [mass, cx, cy, cz, ..] = inputs.platform;
+    let com = motion.carry(&mut g, &o0, &[cx, cy, cz]);
+    let com_force = space.com_force(&mut g, mass, &gravity);
+    let mut at_com = space.at(&g, &com);
+    let com_force = com_force.map(|e| at_com.apply(&mut g, e));
+    let com_moment = vector::cross(&mut g, &com.offset, &com_force);
+    point_forces = vector::add(&mut g, &point_forces, &com_force);
+    point_moments = vector::add(&mut g, &point_moments, &com_moment);
+
+    let [sigma, sigma_dot, sigma_ddot] = symbols(&mut g, ["slider_s", "slider_s_dot", "slider_s_ddot"], "");
+    let slider = SliderSymbols { sigma, sigma_dot, sigma_ddot };
+    let mut forces = [zero; 6];
+    let mut tensions = [zero; 6];
+    let mut length_squared = [zero; 6];
+    let mut length_gradients = [[zero; 6]; 6];
+    for k in 0..6 {
+        let joint = vector::constant(&mut g, &rig.chains[k].joint);
+        let point = motion.carry(&mut g, &o0, &joint);
+        let local = chain_local(&mut g, rig, k, &space, &slider, inputs.spring);
+        let slider_pairs = [(sigma, inputs.s[k]), (sigma_dot, inputs.s_dot[k]), (sigma_ddot, inputs.s_ddot[k])];
+        let mut bind = Substitution::new(&g, space.pairs(&point).chain(slider_pairs));
+        let joint_force = local.joint_force.map(|e| bind.apply(&mut g, e));
+        let n = local.n.map(|e| bind.apply(&mut g, e));
+        forces[k] = bind.apply(&mut g, local.slider_force);
+        tensions[k] = bind.apply(&mut g, local.tension);
+        length_squared[k] = bind.apply(&mut g, local.length_squared);
+        let moment = vector::cross(&mut g, &point.offset, &joint_force);
+        point_forces = vector::add(&mut g, &point_forces, &joint_force);
+        point_moments = vector::add(&mut g, &point_moments, &moment);
+        // ∇l = (∂U/∂q)ᵀ·n: n, then e_k·(r × n).
+        let lever = vector::cross(&mut g, &point.offset, &n);
+        length_gradients[k] =
+            std::array::from_fn(|j| if j < 3 { n[j] } else { vector::dot(&mut g, &euler_axes[j - 3], &lever) });
+    }
+    for k in 0..3 {
+        residual[k] = g.add(residual[k], point_forces[k]);
+        let projected = vector::dot(&mut g, &euler_axes[k], &point_moments);
+        residual[3 + k] = g.add(residual[3 + k], projected);
+    }
+    let load = generalized_load(&mut g, (&q_dot, &inputs.load), &motion, &axes);
+    let residual: [Expr; 6] = std::array::from_fn(|k| g.sub(residual[k], load[k]));
+
+    let mut mass_matrix = [[zero; 6]; 6];
+    for k in 0..6 {
+        let mut partial = Derivative::partial(&mut g, q_ddot[k]);
+        for j in 0..=k {
+            mass_matrix[j][k] = partial.apply(&mut g, residual[j]);
+        }
+    }
+    let mut at_rest = Substitution::new(&g, q_ddot.map(|e| (e, zero)));
+    let generalized_force = residual.map(|r| {
+        let r0 = at_rest.apply(&mut g, r);
+        g.neg(r0)
+    });
+    ElasticEquations {
+        graph: g,
+        inputs,
+        mass_matrix,
+        generalized_force,
+        forces,
+        tensions,
+        length_squared,
+        length_gradients,
+    }
+}
