@@ -57,14 +57,15 @@ impl ElasticInputs {
         }
     }
 
-    /// Each group's argument name, its symbols and their labels (the names users know), q̈ last.
+    /// Where the generated code reads each group (an argument or a field of one), and its
+    /// symbols; q̈ last.
     pub fn groups(&self) -> Vec<(&'static str, &[Expr])> {
         vec![
             ("q", &self.q[..]),
             ("q_dot", &self.q_dot[..]),
-            ("s", &self.s[..]),
-            ("s_dot", &self.s_dot[..]),
-            ("s_ddot", &self.s_ddot[..]),
+            ("sliders.s", &self.s[..]),
+            ("sliders.s_dot", &self.s_dot[..]),
+            ("sliders.s_ddot", &self.s_ddot[..]),
             ("load", &self.load[..]),
             ("platform", &self.platform[..]),
             ("spring", &self.spring[..]),

@@ -74,7 +74,8 @@ pub fn generate_with(rig: &Rig, source: &str, options: Options) -> Generated {
     let start = Instant::now();
     let (equations, pairing) = equations_for_lanes(rig);
     let pairing = if options.pair_chains { pairing } else { lanes::Pairing::default() };
-    let code = emit::emit(rig, &equations, &pairing, source);
+    let elastic = elastic::derive_elastic(rig);
+    let code = emit::emit(rig, &equations, &elastic, &pairing, source);
     let graph = &equations.graph;
     let roots = equations.results();
     let positions: Vec<_> = equations.chains.iter().map(|c| c.s).collect();
@@ -82,6 +83,11 @@ pub fn generate_with(rig: &Rig, source: &str, options: Options) -> Generated {
         rig: rig.name.clone(),
         evaluate: report::OpCounts::of(graph, &roots),
         positions: report::OpCounts::of(graph, &positions),
+        elastic: report::OpCounts::of(&elastic.graph, &elastic.first_stage()),
+        elastic_forces: report::OpCounts::of(
+            &elastic.graph,
+            &elastic.first_stage().into_iter().chain(elastic.forces).collect::<Vec<_>>(),
+        ),
         lanes: report::LaneCounts::of(graph, &pairing),
         graph_nodes: graph.len(),
         lines: code.lines().count(),

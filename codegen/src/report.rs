@@ -139,6 +139,9 @@ pub struct Report {
     /// Everything `evaluate` needs, before the 6×6 solve.
     pub evaluate: OpCounts,
     pub positions: OpCounts,
+    /// `elastic_evaluate`: before the LDLᵀ solve, and the slider forces after it.
+    pub elastic: OpCounts,
+    pub elastic_forces: OpCounts,
     pub lanes: LaneCounts,
     pub graph_nodes: usize,
     pub lines: usize,
@@ -171,6 +174,12 @@ impl fmt::Display for Report {
                 lanes.operations
             )?;
         }
-        write!(f, "slider_positions: {} flops", self.positions.flops())
+        writeln!(f, "slider_positions: {} flops", self.positions.flops())?;
+        write!(
+            f,
+            "elastic_evaluate (M, −R(0), N; then F): {} + {} flops, and the 6×6 LDLᵀ solve",
+            self.elastic.flops(),
+            self.elastic_forces.flops().saturating_sub(self.elastic.flops())
+        )
     }
 }

@@ -5,9 +5,11 @@
 
 mod pair;
 mod solve;
+mod symmetric;
 
 pub use pair::Pair;
 pub use solve::{solve_transposed, Real};
+pub use symmetric::solve_symmetric;
 
 /// Why a state has no valid result; chains are 1-based.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -23,6 +25,12 @@ pub enum PoseError {
         chain: u8,
     },
     SingularJacobian,
+    /// A strut of the elastic model has (nearly) zero length.
+    CollapsedStrut {
+        chain: u8,
+    },
+    /// The elastic model's mass matrix is not positive definite.
+    SingularMassMatrix,
 }
 
 impl core::fmt::Display for PoseError {
@@ -36,6 +44,10 @@ impl core::fmt::Display for PoseError {
                 write!(f, "chain {chain}: strut perpendicular to its rail, the Jacobian is singular")
             }
             PoseError::SingularJacobian => write!(f, "the Jacobian is singular (parallel singularity)"),
+            PoseError::CollapsedStrut { chain } => {
+                write!(f, "chain {chain}: the elastic strut has collapsed to zero length")
+            }
+            PoseError::SingularMassMatrix => write!(f, "the elastic model's mass matrix is not positive definite"),
         }
     }
 }
@@ -59,4 +71,17 @@ pub struct Solution {
     pub s_ddot: [f64; 6],
     pub jacobian: [[f64; 6]; 6],
     pub forces: [f64; 6],
+}
+
+/// Everything the elastic `elastic_evaluate` computes at a state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ElasticSolution {
+    /// The actual pose's acceleration.
+    pub q_ddot: [f64; 6],
+    /// On slider i+1 along its rail direction (N).
+    pub forces: [f64; 6],
+    /// Strut tensions k·(l − l0) + c·l̇ (N).
+    pub tensions: [f64; 6],
+    /// The mass matrix in q, upper triangle (`[j][k]`, j ≤ k) and mirrored.
+    pub mass_matrix: [[f64; 6]; 6],
 }

@@ -22,6 +22,8 @@ pub enum GuardKind {
     Reach,
     /// `root > epsilon`, else the strut is perpendicular to the rail of the chain.
     Transversal { epsilon: f64 },
+    /// `length² > epsilon`, else the elastic strut has collapsed.
+    StrutLength { epsilon: f64 },
 }
 
 impl Guard {
@@ -41,7 +43,7 @@ impl Guard {
                 let operand = body.scalar(e);
                 match self.kind {
                     GuardKind::Reach => quote!((#operand >= 0.0)),
-                    GuardKind::Transversal { epsilon } => {
+                    GuardKind::Transversal { epsilon } | GuardKind::StrutLength { epsilon } => {
                         let epsilon = literal(epsilon);
                         quote!((#operand > #epsilon))
                     }
@@ -54,6 +56,7 @@ impl Guard {
         let error = match self.kind {
             GuardKind::Reach => quote!(PoseError::Unreachable { chain }),
             GuardKind::Transversal { .. } => quote!(PoseError::Singular { chain }),
+            GuardKind::StrutLength { .. } => quote!(PoseError::CollapsedStrut { chain }),
         };
         quote! {
             if !(#(#passes)&*) {

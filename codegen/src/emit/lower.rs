@@ -92,6 +92,24 @@ impl<'a> Body<'a> {
         body
     }
 
+    /// The `let`s for what `roots` need beyond what is emitted already, reading the new inputs
+    /// from `sources`: the second stage of a function whose later results read values the
+    /// first stage's results gave (the elastic forces read q̈).
+    pub fn extend(&mut self, sources: &HashMap<Expr, TokenStream>, roots: &[Expr]) {
+        for e in self.graph.reachable(roots) {
+            if let (true, Node::Symbol(s), false) =
+                (self.graph.is_input(e), self.graph.node(e), self.idents.contains_key(&e))
+            {
+                let ident = format_ident!("{}", self.graph.symbol_name(s));
+                let source = &sources[&e];
+                self.tokens.extend(quote!(let #ident = #source;));
+                self.idents.insert(e, ident);
+            } else {
+                self.ensure(e);
+            }
+        }
+    }
+
     /// Emits `e` (as a scalar, or as the pair that computes it) if it is not emitted yet.
     fn ensure(&mut self, e: Expr) {
         match self.pairing.owner.get(&e) {

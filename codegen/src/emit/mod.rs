@@ -6,16 +6,18 @@
 //! - [`guards`]: the finiteness, reach and singularity checks;
 //! - this module: the generated API (which function returns what, and where inputs are read).
 
+mod elastic;
 mod guards;
 mod lower;
 
 use std::collections::HashMap;
 
 use proc_macro2::{Ident, Literal, TokenStream};
-use psu6_model::signals::{rigid::TABLE, Key};
+use psu6_model::signals::Key;
 use psu6_model::Rig;
-use quote::{format_ident, quote};
+use quote::{format_ident, quote, ToTokens};
 
+use crate::elastic::ElasticEquations;
 use crate::expr::{Expr, Graph};
 use crate::lagrange::Equations;
 use crate::lanes::Pairing;
@@ -35,15 +37,19 @@ fn argument(key: Key) -> Ident {
     format_ident!("{name}")
 }
 
-/// How each input symbol is read (`q_dot[3]`) and what users call it (`roll_dot`).
-fn input_sources(eq: &Equations) -> (HashMap<Expr, TokenStream>, HashMap<Expr, String>) {
+/// How each input symbol is read (`q_dot[3]`) and what users call it (`roll_dot`: the symbol's
+/// name, which is its signal's), from each argument's name and symbols.
+fn input_sources<'a>(
+    graph: &Graph,
+    groups: impl IntoIterator<Item = (TokenStream, &'a [Expr])>,
+) -> (HashMap<Expr, TokenStream>, HashMap<Expr, String>) {
     let (mut sources, mut labels) = (HashMap::new(), HashMap::new());
-    for (key, symbols) in eq.inputs.groups() {
-        let array = argument(key);
-        for (k, (&e, name)) in symbols.iter().zip(TABLE.names(key)).enumerate() {
+    for (array, symbols) in groups {
+        for (k, &e) in symbols.iter().enumerate() {
             let index = Literal::usize_unsuffixed(k);
             sources.insert(e, quote!(#array[#index]));
-            labels.insert(e, name);
+            let symbol = graph.as_symbol(e).expect("inputs are symbols");
+            labels.insert(e, graph.symbol_name(symbol).to_string());
         }
     }
     (sources, labels)
@@ -57,7 +63,7 @@ struct FunctionSpec {
 }
 
 struct Emitter<'a> {
-    eq: &'a Equations,
+    graph: &'a Graph,
     sources: HashMap<Expr, TokenStream>,
     labels: HashMap<Expr, String>,
     names: HashMap<Expr, Ident>,
@@ -68,15 +74,19 @@ struct Emitter<'a> {
 impl Emitter<'_> {
     /// The finiteness check of every input the roots read.
     fn finiteness_check(&self, roots: &[Expr]) -> TokenStream {
-        let graph = &self.eq.graph;
-        let symbols: Vec<Expr> = graph.reachable(roots).into_iter().filter(|&e| graph.is_input(e)).collect();
+        let graph = self.graph;
+        let symbols: Vec<Expr> = graph
+            .reachable(roots)
+            .into_iter()
+            .filter(|&e| graph.is_input(e) && self.sources.contains_key(&e))
+            .collect();
         let reads: Vec<TokenStream> = symbols.iter().map(|e| self.sources[e].clone()).collect();
         let labels: Vec<String> = symbols.iter().map(|e| self.labels[e].clone()).collect();
         guards::finiteness_check(&reads, &labels)
     }
 
     fn function(&self, spec: &FunctionSpec, tail: impl FnOnce(&mut Body) -> TokenStream) -> TokenStream {
-        let mut body = Body::new(&self.eq.graph, &self.sources, &spec.roots, &self.names, &self.guards, self.pairing);
+        let mut body = Body::new(self.graph, &self.sources, &spec.roots, &self.names, &self.guards, self.pairing);
         let check = self.finiteness_check(&spec.roots);
         let tail = tail(&mut body);
         let lets = &body.tokens;
@@ -101,7 +111,7 @@ fn named(names: &mut HashMap<Expr, Ident>, graph: &Graph, e: Expr, name: Ident) 
 
 /// Generates the module text for `rig`, computing `pairing`'s pairs two at a time; `source`
 /// names the geometry file in the header.
-pub fn emit(rig: &Rig, eq: &Equations, pairing: &Pairing, source: &str) -> String {
+pub fn emit(rig: &Rig, eq: &Equations, elastic: &ElasticEquations, pairing: &Pairing, source: &str) -> String {
     let graph = &eq.graph;
     let mut names = HashMap::new();
     for (i, c) in eq.chains.iter().enumerate() {
@@ -125,8 +135,9 @@ pub fn emit(rig: &Rig, eq: &Equations, pairing: &Pairing, source: &str) -> Strin
     for (j, &e) in eq.generalized_force.iter().enumerate() {
         named(&mut names, graph, e, format_ident!("generalized_force_{}", j + 1));
     }
-    let (sources, labels) = input_sources(eq);
-    let emitter = Emitter { eq, sources, labels, names, guards, pairing };
+    let (sources, labels) =
+        input_sources(graph, eq.inputs.groups().map(|(key, symbols)| (argument(key).into_token_stream(), symbols)));
+    let emitter = Emitter { graph, sources, labels, names, guards, pairing };
 
     let s: Vec<Expr> = eq.chains.iter().map(|c| c.s).collect();
     let s_dot: Vec<Expr> = eq.chains.iter().map(|c| c.s_dot).collect();
@@ -201,12 +212,14 @@ pub fn emit(rig: &Rig, eq: &Equations, pairing: &Pairing, source: &str) -> Strin
     );
 
     let constants = constants(rig);
+    let elastic = elastic::functions(rig, elastic);
     let file = quote! {
         #constants
         #positions
         #jacobian_fn
         #motion
         #evaluate
+        #elastic
     };
     let syntax: syn::File = syn::parse2(file).expect("the emitted tokens are a Rust file");
     let header = format!(
@@ -229,6 +242,13 @@ fn constants(rig: &Rig) -> TokenStream {
         }
         None => quote!(None),
     });
+    let spring = match psu6_model::elastic::Spring::of(rig) {
+        Some(spring) => {
+            let (k, c) = (literal(spring.stiffness), literal(spring.damping));
+            quote!(Some([#k, #c]))
+        }
+        None => quote!(None),
+    };
     quote! {
         /// The rig's name in its geometry file.
         pub const RIG_NAME: &str = #name;
@@ -238,5 +258,8 @@ fn constants(rig: &Rig) -> TokenStream {
         pub const PLATFORM_DEFAULT: [f64; 10] = [#(#platform),*];
         /// Each slider's travel limits (m) in the geometry file, where it gives them.
         pub const STROKES: [Option<[f64; 2]>; 6] = [#(#strokes),*];
+        /// The struts' stiffness k (N/m) and damping c (N·s/m) in the geometry file, if it gives
+        /// them (the elastic model's parameters).
+        pub const SPRING_DEFAULT: Option<[f64; 2]> = #spring;
     }
 }

@@ -1,0 +1,100 @@
+//! The elastic model's generated API: `elastic_evaluate` (q̈, slider forces, tensions and the
+//! mass matrix at a state) and `strut_length_gradients` (for the natural frequencies).
+
+use std::collections::HashMap;
+
+use proc_macro2::TokenStream;
+use psu6_model::Rig;
+use quote::{format_ident, quote};
+
+use super::guards::{Guard, GuardKind};
+use super::{input_sources, named, Emitter, FunctionSpec};
+use crate::elastic::ElasticEquations;
+use crate::expr::Expr;
+use crate::lanes::Pairing;
+
+pub fn functions(rig: &Rig, eq: &ElasticEquations) -> TokenStream {
+    let graph = &eq.graph;
+    let mut names = HashMap::new();
+    for j in 0..6 {
+        for k in j..6 {
+            named(&mut names, graph, eq.mass_matrix[j][k], format_ident!("mass_{}_{}", j + 1, k + 1));
+        }
+        named(&mut names, graph, eq.generalized_force[j], format_ident!("generalized_force_{}", j + 1));
+        named(&mut names, graph, eq.tensions[j], format_ident!("tension_{}", j + 1));
+        named(&mut names, graph, eq.forces[j], format_ident!("force_{}", j + 1));
+        named(&mut names, graph, eq.length_squared[j], format_ident!("length_squared_{}", j + 1));
+    }
+    let groups: Vec<_> = eq
+        .inputs
+        .groups()
+        .into_iter()
+        .map(|(path, symbols)| (path.parse::<TokenStream>().expect("a Rust path"), symbols))
+        .collect();
+    let (sources, labels) = input_sources(graph, groups);
+    // A strut shorter than a millionth of its length is no strut.
+    let epsilon = (1e-6 * rig.strut.length).powi(2);
+    let values = eq.length_squared.iter().enumerate().map(|(i, &e)| ((i + 1) as u8, e)).collect();
+    let guards = vec![Guard { values, kind: GuardKind::StrutLength { epsilon } }];
+    let pairing = Pairing::default();
+    let mut first_sources = sources.clone();
+    for e in eq.inputs.q_ddot {
+        first_sources.remove(&e);
+    }
+    let emitter = Emitter { graph, sources: first_sources, labels, names, guards, pairing: &pairing };
+
+    let first = eq.first_stage();
+    let evaluate = emitter.function(
+        &FunctionSpec {
+            signature: quote!(fn elastic_evaluate(
+                q: &[f64; 6],
+                q_dot: &[f64; 6],
+                sliders: &SliderMotion,
+                load: &[f64; 6],
+                platform: &[f64; 10],
+                spring: &[f64; 2],
+            ) -> Result<ElasticSolution, PoseError>),
+            doc: " The elastic-strut model at a state: the actual pose q and its rate, the sliders' commanded motion and the load. Lagrange's M·q̈ = −R(0), then the slider forces F from the sliders' Euler–Lagrange equations with q̈. `spring` is (k, c).",
+            roots: first.clone(),
+        },
+        |body| {
+            let rows: Vec<TokenStream> = (0..6)
+                .map(|j| {
+                    let row: Vec<Expr> = (0..6).map(|k| eq.mass_matrix[j.min(k)][j.max(k)]).collect();
+                    body.array(&row)
+                })
+                .collect();
+            let rhs = body.array(&eq.generalized_force);
+            let tensions = body.array(&eq.tensions);
+            let mut second = TokenStream::new();
+            std::mem::swap(&mut second, &mut body.tokens);
+            body.extend(&sources, &eq.forces);
+            let forces = body.array(&eq.forces);
+            let stage_two = std::mem::replace(&mut body.tokens, second);
+            quote! {
+                let mass_matrix = [#(#rows),*];
+                let Some(q_ddot) = solve_symmetric(&mass_matrix, &#rhs) else {
+                    return Err(PoseError::SingularMassMatrix);
+                };
+                #stage_two
+                Ok(ElasticSolution { q_ddot, forces: #forces, tensions: #tensions, mass_matrix })
+            }
+        },
+    );
+    let gradients: Vec<Expr> = eq.length_gradients.iter().flatten().copied().collect();
+    let gradients_fn = emitter.function(
+        &FunctionSpec {
+            signature: quote!(fn strut_length_gradients(q: &[f64; 6], sliders: &SliderMotion) -> Result<[[f64; 6]; 6], PoseError>),
+            doc: " Row i: the gradient of strut i's length in the actual pose q, the sliders at `sliders.s` (K_e = k·Σ∇l_i·∇l_iᵀ).",
+            roots: gradients.clone(),
+        },
+        |body| {
+            let rows = gradients.chunks(6).map(|row| body.array(row));
+            quote!(Ok([#(#rows),*]))
+        },
+    );
+    quote! {
+        #evaluate
+        #gradients_fn
+    }
+}
