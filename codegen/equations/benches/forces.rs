@@ -16,6 +16,10 @@ struct Case {
     q_dot: [f64; 6],
     q_ddot: [f64; 6],
     load: [f64; 6],
+    /// A deflected state of the elastic model and its sliders' command.
+    actual: [f64; 6],
+    actual_dot: [f64; 6],
+    sliders: psu6_equations::SliderMotion,
 }
 
 fn cases() -> (Rig, Vec<Case>) {
@@ -25,7 +29,18 @@ fn cases() -> (Rig, Vec<Case>) {
         .map(|_| {
             let motion = random_motion(&rig, &mut rng);
             let load = rng.vector6([200.0, 200.0, 200.0, 50.0, 50.0, 50.0]);
-            Case { motion, q: motion.q.into(), q_dot: motion.qd.into(), q_ddot: motion.qdd.into(), load: load.into() }
+            let command =
+                psu6_equations::slider_motion(&motion.q.into(), &motion.qd.into(), &motion.qdd.into()).unwrap();
+            Case {
+                motion,
+                q: motion.q.into(),
+                q_dot: motion.qd.into(),
+                q_ddot: motion.qdd.into(),
+                load: load.into(),
+                actual: (motion.q + 1e-4 * rng.vector6([1.0; 6])).into(),
+                actual_dot: (motion.qd + 1e-2 * rng.vector6([1.0; 6])).into(),
+                sliders: command,
+            }
         })
         .collect();
     (rig, cases)
@@ -40,6 +55,28 @@ fn generated(cases: &[Case], params: &[f64; 10]) -> f64 {
             black_box(&c.q_ddot),
             black_box(&c.load),
             params,
+        );
+        sum += black_box(solution.unwrap().forces[0]);
+    }
+    sum
+}
+
+/// The spring of the built rig, or steel struts if its geometry has none.
+const SPRING: [f64; 2] = match psu6_equations::SPRING_DEFAULT {
+    Some(spring) => spring,
+    None => [3.45e7, 200.0],
+};
+
+fn elastic(cases: &[Case], params: &[f64; 10]) -> f64 {
+    let mut sum = 0.0;
+    for c in cases {
+        let solution = psu6_equations::elastic_evaluate(
+            black_box(&c.actual),
+            black_box(&c.actual_dot),
+            black_box(&c.sliders),
+            black_box(&c.load),
+            params,
+            &SPRING,
         );
         sum += black_box(solution.unwrap().forces[0]);
     }
@@ -67,6 +104,7 @@ fn bench(c: &mut Criterion) {
     group.throughput(criterion::Throughput::Elements(n));
     group.bench_function("generated Lagrange", |b| b.iter(|| generated(&cases, &params)));
     group.bench_function("numeric Newton-Euler", |b| b.iter(|| numeric(&rig, &cases)));
+    group.bench_function("generated elastic (q̈, F, N)", |b| b.iter(|| elastic(&cases, &params)));
     group.finish();
     let mut group = c.benchmark_group("generated kinematics (per 1024 states)");
     group.throughput(criterion::Throughput::Elements(n));
@@ -83,7 +121,7 @@ fn bench(c: &mut Criterion) {
 fn ratio() {
     let (rig, cases) = cases();
     let params = psu6_equations::PLATFORM_DEFAULT;
-    let (mut fast, mut slow) = (Vec::new(), Vec::new());
+    let (mut fast, mut slow, mut elastic_times) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..101 {
         let start = Instant::now();
         black_box(generated(&cases, &params));
@@ -91,17 +129,25 @@ fn ratio() {
         let start = Instant::now();
         black_box(numeric(&rig, &cases));
         slow.push(start.elapsed().as_secs_f64() / cases.len() as f64);
+        let start = Instant::now();
+        black_box(elastic(&cases, &params));
+        elastic_times.push(start.elapsed().as_secs_f64() / cases.len() as f64);
     }
     let median = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    let (fast, slow) = (median(&mut fast), median(&mut slow));
+    let (fast, slow, elastic) = (median(&mut fast), median(&mut slow), median(&mut elastic_times));
     println!(
         "ratio: generated {:.0} ns, numeric {:.0} ns per evaluation; generated is {:.1}x faster",
         fast * 1e9,
         slow * 1e9,
         slow / fast
+    );
+    println!(
+        "ratio: generated elastic {:.0} ns per evaluation, {:.2}x the rigid evaluate (target at most 2x)",
+        elastic * 1e9,
+        elastic / fast
     );
 }
 
