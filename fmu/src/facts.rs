@@ -12,3 +12,8 @@ pub fn guid(fingerprint: u128) -> String {
     let hex = format!("{fingerprint:032x}");
     format!("{{{}-{}-{}-{}-{}}}", &hex[0..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..32])
 }
+
+/// The elastic-strut FMU's GUID / instantiation token: another model of the same rig.
+pub fn elastic_guid(fingerprint: u128) -> String {
+    guid(fingerprint ^ 0xe1a5_71c0_57a7_0000_0000_0000_0000_0000)
+}

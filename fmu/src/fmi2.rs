@@ -153,7 +153,8 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let Some(functions) = (unsafe { functions.as_ref() }) else { return null_mut() };
         let Some(callback) = functions.logger else { return null_mut() };
         let logger = Logger2 { callback, environment: functions.component_environment };
-        let Some(name) = (unsafe { instantiation_name(&logger, "fmi2Instantiate", "GUID", instance_name, guid) })
+        let Some((name, which)) =
+            (unsafe { instantiation_name(&logger, "fmi2Instantiate", "GUID", instance_name, guid) })
         else {
             return null_mut();
         };
@@ -170,7 +171,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 return null_mut();
             }
         };
-        let instance = Instance::new(name, interface, logger, logging_on != 0);
+        let instance = Instance::new(name, which, interface, logger, logging_on != 0);
         instance.log(Status::Ok, "fmi2Instantiate: instantiated");
         Box::into_raw(Box::new(instance)) as Component
     })
@@ -473,47 +474,93 @@ pub extern "C" fn fmi2SetTime(c: Component, time: f64) -> Fmi2Status {
     })
 }
 
-/// The FMU has no continuous states and no event indicators: only empty arrays are valid.
-fn no_states(instance: &Instance2, function: &str, n: usize) -> Status {
-    if n == 0 {
-        Status::Ok
+/// Array arguments of the continuous-state functions: `n` must be the model's state count.
+fn state_array(instance: &Instance2, function: &str, n: usize) -> Result<(), Status> {
+    let states = instance.model.state_count();
+    if n == states {
+        Ok(())
     } else {
-        instance.error(&format!("{function}: the FMU has no continuous states or event indicators, got n = {n}"))
+        Err(instance.error(&format!("{function}: the FMU has {states} continuous states, got nx = {n}")))
     }
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetContinuousStates(c: Component, _x: *const f64, nx: usize) -> Fmi2Status {
-    with_interface(c, "fmi2SetContinuousStates", MASK_SET_CONTINUOUS_STATES, Interface::ModelExchange, |i| {
-        no_states(i, "fmi2SetContinuousStates", nx)
+pub unsafe extern "C" fn fmi2SetContinuousStates(c: Component, x: *const f64, nx: usize) -> Fmi2Status {
+    let function = "fmi2SetContinuousStates";
+    with_interface(c, function, MASK_SET_CONTINUOUS_STATES, Interface::ModelExchange, |i| {
+        if let Err(status) = state_array(i, function, nx) {
+            return status;
+        }
+        match unsafe { slice_argument(x, nx, "x[]") } {
+            Err(name) => i.error(&format!("{function}: {name} is NULL")),
+            Ok(x) => match i.model.set_states(x) {
+                Ok(()) => Status::Ok,
+                Err(message) => i.error(&format!("{function}: {message}")),
+            },
+        }
     })
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetDerivatives(c: Component, _derivatives: *mut f64, nx: usize) -> Fmi2Status {
-    with_interface(c, "fmi2GetDerivatives", MASK_GET_DERIVATIVES, Interface::ModelExchange, |i| {
-        no_states(i, "fmi2GetDerivatives", nx)
+pub unsafe extern "C" fn fmi2GetDerivatives(c: Component, derivatives: *mut f64, nx: usize) -> Fmi2Status {
+    let function = "fmi2GetDerivatives";
+    with_interface(c, function, MASK_GET_DERIVATIVES, Interface::ModelExchange, |i| {
+        if let Err(status) = state_array(i, function, nx) {
+            return status;
+        }
+        match unsafe { slice_argument_mut(derivatives, nx, "derivatives[]") } {
+            Err(name) => i.error(&format!("{function}: {name} is NULL")),
+            // No derivatives is no solution: the solver must not go on with stale ones.
+            Ok(dx) => match i.model.derivatives(dx) {
+                Ok(()) => Status::Ok,
+                Err(message) => i.error(&format!("{function}: {message}")),
+            },
+        }
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetEventIndicators(c: Component, _indicators: *mut f64, ni: usize) -> Fmi2Status {
     with_interface(c, "fmi2GetEventIndicators", MASK_GET_EVENT_INDICATORS, Interface::ModelExchange, |i| {
-        no_states(i, "fmi2GetEventIndicators", ni)
+        if ni == 0 {
+            Status::Ok
+        } else {
+            i.error(&format!("fmi2GetEventIndicators: the FMU has no event indicators, got ni = {ni}"))
+        }
     })
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetContinuousStates(c: Component, _x: *mut f64, nx: usize) -> Fmi2Status {
-    with_interface(c, "fmi2GetContinuousStates", MASK_GET_EVENT_INDICATORS, Interface::ModelExchange, |i| {
-        no_states(i, "fmi2GetContinuousStates", nx)
+pub unsafe extern "C" fn fmi2GetContinuousStates(c: Component, x: *mut f64, nx: usize) -> Fmi2Status {
+    let function = "fmi2GetContinuousStates";
+    with_interface(c, function, MASK_GET_EVENT_INDICATORS, Interface::ModelExchange, |i| {
+        if let Err(status) = state_array(i, function, nx) {
+            return status;
+        }
+        match unsafe { slice_argument_mut(x, nx, "x[]") } {
+            Err(name) => i.error(&format!("{function}: {name} is NULL")),
+            Ok(x) => {
+                i.model.states(x);
+                Status::Ok
+            }
+        }
     })
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: Component, _x: *mut f64, nx: usize) -> Fmi2Status {
-    with_interface(c, "fmi2GetNominalsOfContinuousStates", MASK_GET_NOMINALS, Interface::ModelExchange, |i| {
-        no_states(i, "fmi2GetNominalsOfContinuousStates", nx)
+pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: Component, x: *mut f64, nx: usize) -> Fmi2Status {
+    let function = "fmi2GetNominalsOfContinuousStates";
+    with_interface(c, function, MASK_GET_NOMINALS, Interface::ModelExchange, |i| {
+        if let Err(status) = state_array(i, function, nx) {
+            return status;
+        }
+        match unsafe { slice_argument_mut(x, nx, "x_nominal[]") } {
+            Err(name) => i.error(&format!("{function}: {name} is NULL")),
+            Ok(x) => {
+                x.fill(1.0);
+                Status::Ok
+            }
+        }
     })
 }
 

@@ -127,7 +127,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     guard(null_mut(), || {
         let logger = Logger3 { callback: log_message, environment };
         let function = "fmi3InstantiateCoSimulation";
-        let Some(name) = (unsafe {
+        let Some((name, which)) = (unsafe {
             instantiation_name(&logger, function, "instantiation token", instance_name, instantiation_token)
         }) else {
             return null_mut();
@@ -141,7 +141,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
             );
             return null_mut();
         }
-        let instance = Instance::new(name, Interface::CoSimulation, logger, logging_on);
+        let instance = Instance::new(name, which, Interface::CoSimulation, logger, logging_on);
         instance.log(Status::Ok, "fmi3InstantiateCoSimulation: instantiated");
         Box::into_raw(Box::new(instance)) as Fmi3Instance
     })

@@ -4,7 +4,7 @@
 use std::ffi::{c_char, c_void, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use crate::model::{Model, Settable};
+use crate::model::{Model, Settable, Which};
 
 /// Instance states as bits, so that a function's allowed states are one mask.
 pub mod state {
@@ -93,12 +93,12 @@ impl<L: Logger> Drop for Instance<L> {
 
 impl<L: Logger> Instance<L> {
     /// A new instance (the FMU reads no resources, so their location is not kept).
-    pub fn new(name: String, interface: Interface, logger: L, logging_on: bool) -> Self {
+    pub fn new(name: String, which: Which, interface: Interface, logger: L, logging_on: bool) -> Self {
         Instance {
             name,
             interface,
             state: state::INSTANTIATED,
-            model: Model::default(),
+            model: Model::new(which),
             logging_on,
             logger,
             snapshots: Vec::new(),
@@ -200,7 +200,7 @@ impl<L: Logger> Instance<L> {
             (Ok(refs), Ok(out)) => (refs, out),
             (Err(name), _) | (_, Err(name)) => return self.error(&format!("{function}: {name} is NULL")),
         };
-        let status = if refs.iter().any(|&r| Model::is_output(r)) { self.evaluate(function) } else { Status::Ok };
+        let status = if refs.iter().any(|&r| self.model.is_output(r)) { self.evaluate(function) } else { Status::Ok };
         for (&r, v) in refs.iter().zip(out.iter_mut()) {
             match self.model.get_real(r) {
                 Ok(x) => *v = x,
@@ -223,7 +223,8 @@ impl<L: Logger> Instance<L> {
         };
         for (&r, &v) in refs.iter().zip(values) {
             if let Err(e) = self.model.set_real(r, v, settable) {
-                return self.error(&format!("{function}: {e} ({}) in {}", variable_name(r), state::name(self.state)));
+                let name = self.model.variable_name(r);
+                return self.error(&format!("{function}: {e} ({name}) in {}", state::name(self.state)));
             }
         }
         Status::Ok
@@ -248,7 +249,7 @@ impl<L: Logger> Instance<L> {
             }
         }
         // Reading `reachable` is how an importer learns of an invalid state: no warning for it.
-        if refs.iter().all(|&r| r as usize == psu6_model::signals::rigid::REACHABLE) {
+        if refs.iter().all(|&r| r == self.model.reachable_reference()) {
             Status::Ok
         } else {
             status
@@ -263,7 +264,7 @@ impl<L: Logger> Instance<L> {
             Ok(refs) => self.error(&format!(
                 "{function}: value reference {} ({}) is not of this type",
                 refs[0],
-                variable_name(refs[0])
+                self.model.variable_name(refs[0])
             )),
         }
     }
@@ -297,6 +298,9 @@ impl<L: Logger> Instance<L> {
         if let Err(message) = self.model.check_parameters() {
             return self.error(&format!("{function}: {message}"));
         }
+        if let Err(message) = self.model.initialize() {
+            return self.error(&format!("{function}: {message}"));
+        }
         let status = self.evaluate(function);
         self.state = next;
         status
@@ -304,7 +308,7 @@ impl<L: Logger> Instance<L> {
 
     /// `*Reset`: start values, Instantiated.
     pub fn reset(&mut self) -> Status {
-        self.model = Model::default();
+        self.model = Model::new(self.model.which());
         self.state = state::INSTANTIATED;
         Status::Ok
     }
@@ -369,7 +373,7 @@ impl<L: Logger> Instance<L> {
         match unsafe { size.as_mut() } {
             None => self.error(&format!("{function}: size is NULL")),
             Some(size) => {
-                *size = Snapshot::SERIALIZED_SIZE;
+                *size = Snapshot::serialized_size(&self.model);
                 Status::Ok
             }
         }
@@ -386,8 +390,9 @@ impl<L: Logger> Instance<L> {
         let Some(snapshot) = self.snapshot(saved) else {
             return self.error(&format!("{function}: FMUstate is not a state of this instance"));
         };
-        if size != Snapshot::SERIALIZED_SIZE {
-            return self.error(&format!("{function}: size is {size}, must be {}", Snapshot::SERIALIZED_SIZE));
+        let expected = Snapshot::serialized_size(&self.model);
+        if size != expected {
+            return self.error(&format!("{function}: size is {size}, must be {expected}"));
         }
         match unsafe { slice_argument_mut(bytes, size, "serializedState[]") } {
             Err(name) => self.error(&format!("{function}: {name} is NULL")),
@@ -413,7 +418,7 @@ impl<L: Logger> Instance<L> {
             Ok(data) => data,
             Err(name) => return self.error(&format!("{function}: {name} is NULL")),
         };
-        let snapshot = match Snapshot::from_bytes(data) {
+        let snapshot = match Snapshot::from_bytes(self.model.which(), data) {
             Ok(snapshot) => snapshot,
             Err(why) => return self.error(&format!("{function}: not a state of this FMU: {why}")),
         };
@@ -441,7 +446,8 @@ pub fn c_string(text: &str) -> std::ffi::CString {
 }
 
 /// The checks every instantiate function makes: a non-blank instance name and this library's
-/// token (`what` names it: "GUID" or "instantiation token"). The name, or None once logged why.
+/// tokens (`what` names it: "GUID" or "instantiation token"). The name and the model the token
+/// chooses, or None once logged why.
 ///
 /// # Safety
 /// `name` and `given` are NULL or NUL-terminated strings.
@@ -451,19 +457,20 @@ pub unsafe fn instantiation_name(
     what: &str,
     name: *const c_char,
     given: *const c_char,
-) -> Option<String> {
+) -> Option<(String, Which)> {
     let name = unsafe { string_argument(name) }.unwrap_or_default();
     if name.trim().is_empty() {
         logger.log("?", Status::Error, "logStatusError", &format!("{function}: the instance name is missing or empty"));
         return None;
     }
-    let expected = token();
-    match unsafe { string_argument(given) } {
-        Some(given) if given == expected => Some(name),
-        given => {
+    let given = unsafe { string_argument(given) };
+    match given.as_deref().and_then(Which::of_token) {
+        Some(which) => Some((name, which)),
+        None => {
             let message = format!(
-                "{function}: {what} {} does not match this FMU's {expected} (it was built for another rig or version)",
-                given.as_deref().unwrap_or("NULL")
+                "{function}: {what} {} does not match this FMU's {} (it was built for another rig or version)",
+                given.as_deref().unwrap_or("NULL"),
+                Which::Rigid.token()
             );
             logger.log(&name, Status::Error, "logStatusError", &message);
             None
@@ -512,12 +519,7 @@ pub unsafe fn slice_argument_mut<'a, T>(
     }
 }
 
-/// The GUID / instantiation token this library was built for.
-pub fn token() -> String {
-    crate::facts::guid(psu6_equations::FINGERPRINT)
-}
-
-/// Checks a step and advances time; the outputs are those of the inputs held over the step.
+/// Checks a step and advances the model over it (see [`Model::step_to`]).
 pub fn do_step<L: Logger>(instance: &mut Instance<L>, function: &str, current: f64, step: f64) -> Status {
     if !(step > 0.0 && step.is_finite()) {
         return instance
@@ -540,13 +542,10 @@ pub fn do_step<L: Logger>(instance: &mut Instance<L>, function: &str, current: f
             "{function}: the communication point {current} is not the FMU's time {time} (steps out of sync)"
         ));
     }
-    instance.model.set_time(end);
+    if let Err(message) = instance.model.step_to(end) {
+        return instance.error(&format!("{function}: {message}"));
+    }
     instance.evaluate(function)
-}
-
-/// A variable's name for messages.
-pub fn variable_name(vr: u32) -> String {
-    psu6_model::signals::rigid::TABLE.name(vr as usize).unwrap_or_else(|| "?".into())
 }
 
 /// A saved FMU state: the instance state and the whole model.
@@ -557,7 +556,9 @@ pub struct Snapshot {
 }
 
 impl Snapshot {
-    pub const SERIALIZED_SIZE: usize = 4 + Model::SERIALIZED_SIZE;
+    pub fn serialized_size(model: &Model) -> usize {
+        4 + model.serialized_size()
+    }
 
     pub fn serialize(&self) -> Vec<u8> {
         let mut bytes = self.state.to_le_bytes().to_vec();
@@ -566,15 +567,16 @@ impl Snapshot {
     }
 
     /// A state from its bytes, checked as values set through the API are; why not, otherwise.
-    pub fn from_bytes(bytes: &[u8]) -> Result<Snapshot, String> {
-        if bytes.len() != Self::SERIALIZED_SIZE {
-            return Err(format!("{} bytes, a state has {}", bytes.len(), Self::SERIALIZED_SIZE));
+    pub fn from_bytes(which: Which, bytes: &[u8]) -> Result<Snapshot, String> {
+        let size = Self::serialized_size(&Model::new(which));
+        if bytes.len() != size {
+            return Err(format!("{} bytes, a state has {size}", bytes.len()));
         }
         let state = u32::from_le_bytes(bytes[..4].try_into().expect("four bytes"));
         if state & state::ANY == 0 || state.count_ones() != 1 {
             return Err(format!("unknown instance state {state:#x}"));
         }
-        let model = Model::from_bytes(&bytes[4..])?;
+        let model = Model::from_bytes(which, &bytes[4..])?;
         // Past initialization the parameters were checked; a state claiming so must pass too.
         if state & (state::INSTANTIATED | state::INITIALIZATION_MODE) == 0 {
             model.check_parameters()?;

@@ -63,7 +63,7 @@ unsafe extern "C" fn quiet3(_: *mut c_void, _: c_int, _: *const c_char, _: *cons
 #[test]
 fn fmi2_co_simulation_steps_do_not_allocate() {
     use crate::fmi2::*;
-    let (name, token) = (CString::new("alloc").unwrap(), CString::new(crate::instance::token()).unwrap());
+    let (name, token) = (CString::new("alloc").unwrap(), CString::new(crate::model::Which::Rigid.token()).unwrap());
     // The C logger is variadic; this one takes the fixed arguments, which is all it reads.
     type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
     let logger = unsafe { std::mem::transmute::<Fixed, LoggerCallback>(quiet2) };
@@ -96,7 +96,7 @@ fn fmi2_co_simulation_steps_do_not_allocate() {
 #[test]
 fn fmi3_co_simulation_steps_do_not_allocate() {
     use crate::fmi3::*;
-    let (name, token) = (CString::new("alloc").unwrap(), CString::new(crate::instance::token()).unwrap());
+    let (name, token) = (CString::new("alloc").unwrap(), CString::new(crate::model::Which::Rigid.token()).unwrap());
     let c = unsafe {
         fmi3InstantiateCoSimulation(
             name.as_ptr(),

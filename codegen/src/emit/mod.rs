@@ -242,6 +242,8 @@ fn constants(rig: &Rig) -> TokenStream {
         }
         None => quote!(None),
     });
+    let gravity = [rig.gravity.x, rig.gravity.y, rig.gravity.z].map(literal);
+    let chain_mass = literal(6.0 * (rig.slider_mass + rig.strut.mass));
     let spring = match psu6_model::elastic::Spring::of(rig) {
         Some(spring) => {
             let (k, c) = (literal(spring.stiffness), literal(spring.damping));
@@ -261,5 +263,9 @@ fn constants(rig: &Rig) -> TokenStream {
         /// The struts' stiffness k (N/m) and damping c (N·s/m) in the geometry file, if it gives
         /// them (the elastic model's parameters).
         pub const SPRING_DEFAULT: Option<[f64; 2]> = #spring;
+        /// Gravity (m/s², base axes).
+        pub const GRAVITY: [f64; 3] = [#(#gravity),*];
+        /// The six sliders' and struts' mass (kg): the rig's weight is this and the platform's.
+        pub const SLIDERS_AND_STRUTS_MASS: f64 = #chain_mass;
     }
 }

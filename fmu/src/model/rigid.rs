@@ -1,46 +1,20 @@
-//! The model core shared by the FMI 2 and FMI 3 shims: inputs and parameters in, slider motion
-//! and forces out, through the generated Lagrange code. No FMI types here: values are addressed
-//! by their index in the rigid model's signal table (which the FMUs use as value references).
+//! The rigid model: inputs and parameters in, slider motion and forces out, through the
+//! generated Lagrange code. Values are addressed by their index in the rigid model's signal
+//! table (which the FMUs use as value references).
 
+use super::{check_platform, describe, extrapolated, track_stroke, AccessError, Settable};
 use nalgebra::Matrix6;
-use psu6_equations::{PoseError, Solution};
+use psu6_equations::Solution;
 use psu6_model::signals::rigid::{self, TABLE};
 use psu6_model::signals::{Key, Kind, Role};
-use psu6_model::PlatformInertia;
-
-/// Why a signal cannot be read or written.
-#[derive(Clone, Debug, PartialEq)]
-pub enum AccessError {
-    Unknown(u32),
-    WrongType(u32),
-    NotSettable(u32),
-}
-
-impl std::fmt::Display for AccessError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            AccessError::Unknown(vr) => write!(f, "unknown value reference {vr}"),
-            AccessError::WrongType(vr) => write!(f, "value reference {vr} has another type"),
-            AccessError::NotSettable(vr) => write!(f, "value reference {vr} cannot be set now"),
-        }
-    }
-}
-
-/// What the shims may set in the current state.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Settable {
-    /// Before initialization is done: inputs and parameters.
-    InputsAndParameters,
-    Inputs,
-}
 
 /// The outputs, in table order, with what the generated code returns for them.
 const OUTPUTS: [Key; 5] =
     [Key::SliderPosition, Key::SliderVelocity, Key::SliderAcceleration, Key::SliderForce, Key::JacobianCondition];
 
-/// The whole state of one instance's model (copied for FMU states).
+/// The whole state of one instance's rigid model (copied for FMU states).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Model {
+pub struct RigidModel {
     /// Every Real signal by index: time, inputs, the last valid outputs, parameters (the Boolean
     /// `reachable`'s slot is unused).
     values: [f64; rigid::SIGNALS],
@@ -49,22 +23,17 @@ pub struct Model {
     outside_stroke: [bool; 6],
     /// Inputs or parameters changed since the last evaluation.
     dirty: bool,
+    /// How far past the inputs' time the outputs are evaluated (s): the co-simulation step just
+    /// taken, with the commanded motion extrapolated over it; zero once an input is set.
+    lead: f64,
 }
 
-impl Default for Model {
+impl Default for RigidModel {
     fn default() -> Self {
         let mut values = [0.0; rigid::SIGNALS];
         TABLE.write(&mut values, Key::Platform, &psu6_equations::PLATFORM_DEFAULT);
         values[rigid::MAX_JACOBIAN_CONDITION] = psu6_model::kinematics::DEFAULT_MAX_JACOBIAN_CONDITION;
-        Model { values, reachable: false, outside_stroke: [false; 6], dirty: true }
-    }
-}
-
-/// Names a generated error for the log.
-fn describe(error: &PoseError) -> String {
-    match error {
-        PoseError::NonFinite { variable } => format!("input {variable} is not finite"),
-        other => other.to_string(),
+        RigidModel { values, reachable: false, outside_stroke: [false; 6], dirty: true, lead: 0.0 }
     }
 }
 
@@ -72,13 +41,21 @@ fn condition_number(jacobian: &[[f64; 6]; 6]) -> f64 {
     psu6_model::kinematics::condition_number(&Matrix6::from_fn(|i, j| jacobian[i][j]))
 }
 
-impl Model {
+impl RigidModel {
     pub fn time(&self) -> f64 {
         self.values[rigid::TIME]
     }
 
     pub fn set_time(&mut self, time: f64) {
         self.values[rigid::TIME] = time;
+    }
+
+    /// A co-simulation step to `time`: the outputs are those of the commanded motion
+    /// extrapolated over the step (the inputs held are the motion at the step's start).
+    pub fn step_to(&mut self, time: f64) {
+        self.lead += time - self.time();
+        self.set_time(time);
+        self.dirty = true;
     }
 
     pub fn reachable(&self) -> bool {
@@ -101,6 +78,7 @@ impl Model {
         self.reachable = false;
         let [q, q_dot, q_ddot, load] =
             [Key::Pose, Key::PoseRate, Key::PoseAcceleration, Key::Load].map(|key| TABLE.read(&self.values, key));
+        let (q, q_dot) = extrapolated(&q, &q_dot, &q_ddot, self.lead);
         let platform = TABLE.read(&self.values, Key::Platform);
         let Solution { s, s_dot, s_ddot, jacobian, forces } =
             psu6_equations::evaluate(&q, &q_dot, &q_ddot, &load, &platform).map_err(|e| describe(&e))?;
@@ -122,29 +100,8 @@ impl Model {
             TABLE.write(&mut self.values, *key, group);
         }
         self.reachable = true;
-        Ok(self.track_stroke(&s))
-    }
-
-    /// Updates which sliders are outside their stroke; a notice for those that just left it.
-    fn track_stroke(&mut self, s: &[f64; 6]) -> Option<String> {
-        let mut notice: Option<String> = None;
-        for (i, (&s, stroke)) in s.iter().zip(psu6_equations::STROKES).enumerate() {
-            let Some([low, high]) = stroke else { continue };
-            let beyond = psu6_model::geometry::stroke_excess([low, high], s);
-            let outside = beyond > 0.0;
-            if outside && !self.outside_stroke[i] {
-                let text = notice.get_or_insert_with(|| format!("at t = {}:", psu6_model::display_time(self.time())));
-                let _ = std::fmt::Write::write_fmt(
-                    text,
-                    format_args!(
-                        " slider {} is {beyond:.6} m outside its stroke [{low}, {high}] m (s = {s:.6} m);",
-                        i + 1
-                    ),
-                );
-            }
-            self.outside_stroke[i] = outside;
-        }
-        notice.map(|text| format!("{} within_stroke is false", text))
+        let time = self.time();
+        Ok(track_stroke(&mut self.outside_stroke, time, &s))
     }
 
     /// Checks the parameters before leaving initialization.
@@ -153,21 +110,7 @@ impl Model {
         if !(largest >= 1.0 && largest.is_finite()) {
             return Err(format!("max_jacobian_condition: must be finite and at least 1, found {largest}"));
         }
-        let platform = PlatformInertia::from_values(&TABLE.read(&self.values, Key::Platform));
-        platform.validate().map_err(|(key, message)| {
-            let names = TABLE.names(Key::Platform);
-            let names = match key {
-                "mass" => names[0].clone(),
-                "com" => names[1..4].join(", "),
-                _ => names[4..].join(", "),
-            };
-            format!("{names}: {message}")
-        })
-    }
-
-    /// Whether reading `vr` needs the outputs up to date.
-    pub fn is_output(vr: u32) -> bool {
-        TABLE.locate(vr as usize).is_some_and(|(group, _)| group.role == Role::Output)
+        check_platform(&TABLE.read(&self.values, Key::Platform))
     }
 
     fn real_signal(vr: u32) -> Result<Role, AccessError> {
@@ -192,6 +135,7 @@ impl Model {
         }
         self.values[vr as usize] = value;
         self.dirty = true;
+        self.lead = 0.0;
         Ok(())
     }
 
@@ -212,6 +156,7 @@ impl Model {
         for v in &self.values {
             bytes.extend_from_slice(&v.to_le_bytes());
         }
+        bytes.extend_from_slice(&self.lead.to_le_bytes());
         bytes.push(u8::from(self.reachable));
         bytes.push(u8::from(self.dirty));
         bytes.extend(self.outside_stroke.map(u8::from));
@@ -221,7 +166,7 @@ impl Model {
     /// The model of serialized bytes, checked: this FMU's format and rig, finite numbers (inputs
     /// may be anything `SetReal` accepts), flags that are flags. The outputs are evaluated again
     /// before they are read, so a state cannot claim results its inputs do not give.
-    pub fn from_bytes(bytes: &[u8]) -> Result<Model, String> {
+    pub fn from_bytes(bytes: &[u8]) -> Result<RigidModel, String> {
         let Some(rest) = bytes.strip_prefix(Self::MAGIC) else {
             return Err("not this FMU's state format (version)".into());
         };
@@ -229,7 +174,15 @@ impl Model {
         if fingerprint != psu6_equations::FINGERPRINT.to_le_bytes() {
             return Err(format!("serialized by an FMU of another rig, not `{}`", psu6_equations::RIG_NAME));
         }
-        let (floats, flags) = rest.split_at(8 * rigid::SIGNALS);
+        if rest.len() != Self::SERIALIZED_SIZE - 32 {
+            return Err(format!("{} bytes, a state of this FMU has {}", bytes.len(), Self::SERIALIZED_SIZE));
+        }
+        let (floats, rest) = rest.split_at(8 * rigid::SIGNALS);
+        let (lead, flags) = rest.split_at(8);
+        let lead = f64::from_le_bytes(lead.try_into().expect("eight bytes"));
+        if !(lead >= 0.0 && lead.is_finite()) {
+            return Err(format!("the step lead is {lead}"));
+        }
         let mut values = [0.0; rigid::SIGNALS];
         for (index, (v, chunk)) in values.iter_mut().zip(floats.chunks_exact(8)).enumerate() {
             *v = f64::from_le_bytes(chunk.try_into().expect("eight bytes"));
@@ -242,10 +195,10 @@ impl Model {
             return Err(format!("a flag byte is {flag}, not 0 or 1"));
         }
         let outside_stroke = std::array::from_fn(|i| flags[2 + i] == 1);
-        Ok(Model { values, reachable: flags[0] == 1, dirty: true, outside_stroke })
+        Ok(RigidModel { values, reachable: flags[0] == 1, dirty: true, outside_stroke, lead })
     }
 
-    const MAGIC: &'static [u8] = b"psu6-fmu-state-4";
-    /// Magic, rig fingerprint, values, flags (reachable, dirty, six outside-stroke).
-    pub const SERIALIZED_SIZE: usize = 16 + 16 + 8 * rigid::SIGNALS + 2 + 6;
+    pub const MAGIC: &'static [u8] = b"psu6-fmu-state-5";
+    /// Magic, rig fingerprint, values, lead, flags (reachable, dirty, six outside-stroke).
+    pub const SERIALIZED_SIZE: usize = 16 + 16 + 8 * rigid::SIGNALS + 8 + 2 + 6;
 }

@@ -1,0 +1,441 @@
+//! The elastic-strut model: the inputs are the commanded motion, the sliders follow its rigid
+//! inverse kinematics, and the platform's actual pose and rate are the continuous states.
+//! Model exchange reads the derivatives; co-simulation integrates them over each step with the
+//! commanded motion extrapolated from the step's start (Dormand–Prince 5(4)).
+
+use nalgebra::{Matrix6, Vector6};
+use psu6_equations::{ElasticSolution, SliderMotion};
+use psu6_model::signals::elastic::{self, TABLE};
+use psu6_model::signals::{Key, Kind, Role};
+
+use super::integrator::{self, Stop};
+use super::{check_platform, describe, extrapolated, track_stroke, AccessError, Settable};
+
+/// The outputs written at each evaluation, in table order.
+const OUTPUTS: [Key; 5] =
+    [Key::SliderPosition, Key::SliderForce, Key::PoseError, Key::StrutTension, Key::ActualPoseAcceleration];
+
+/// The default `integrator_tolerance`.
+pub const DEFAULT_TOLERANCE: f64 = 1e-6;
+
+/// The whole state of one instance's elastic model (copied for FMU states).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ElasticModel {
+    /// Every Real signal by index: time, inputs, outputs, states, parameters.
+    values: [f64; elastic::SIGNALS],
+    reachable: bool,
+    outside_stroke: [bool; 6],
+    /// Inputs, states or parameters changed since the last evaluation.
+    dirty: bool,
+    /// The natural frequencies are those of the current state (computed when read).
+    frequencies_current: bool,
+    /// Initialization is over: the states are the model's own (before, they follow the
+    /// quasi-static start of the inputs).
+    started: bool,
+    /// How far past the inputs' time the commanded motion is extrapolated (s), as in the rigid model.
+    lead: f64,
+    /// The integrator's next step size (s).
+    step_size: f64,
+}
+
+impl Default for ElasticModel {
+    fn default() -> Self {
+        let mut values = [0.0; elastic::SIGNALS];
+        TABLE.write(&mut values, Key::Platform, &psu6_equations::PLATFORM_DEFAULT);
+        TABLE.write(&mut values, Key::Spring, &psu6_equations::SPRING_DEFAULT.unwrap_or([0.0; 2]));
+        values[elastic::INTEGRATOR_TOLERANCE] = DEFAULT_TOLERANCE;
+        ElasticModel {
+            values,
+            reachable: false,
+            outside_stroke: [false; 6],
+            dirty: true,
+            frequencies_current: false,
+            started: false,
+            lead: 0.0,
+            step_size: 0.0,
+        }
+    }
+}
+
+/// The commanded motion at a time: pose, rate, acceleration.
+#[derive(Clone, Copy)]
+struct Command {
+    q: [f64; 6],
+    q_dot: [f64; 6],
+    q_ddot: [f64; 6],
+}
+
+impl Command {
+    fn ahead(&self, tau: f64) -> Command {
+        let (q, q_dot) = extrapolated(&self.q, &self.q_dot, &self.q_ddot, tau);
+        Command { q, q_dot, q_ddot: self.q_ddot }
+    }
+
+    fn sliders(&self) -> Result<SliderMotion, String> {
+        psu6_equations::slider_motion(&self.q, &self.q_dot, &self.q_ddot)
+            .map_err(|e| format!("the commanded pose: {}", describe(&e)))
+    }
+}
+
+fn add(a: &[f64; 6], b: &[f64; 6]) -> [f64; 6] {
+    std::array::from_fn(|k| a[k] + b[k])
+}
+
+fn sub(a: &[f64; 6], b: &[f64; 6]) -> [f64; 6] {
+    std::array::from_fn(|k| a[k] - b[k])
+}
+
+impl ElasticModel {
+    /// Continuous states: the actual pose and its rate.
+    pub const STATES: usize = 12;
+
+    pub fn time(&self) -> f64 {
+        self.values[elastic::TIME]
+    }
+
+    pub fn set_time(&mut self, time: f64) {
+        self.values[elastic::TIME] = time;
+    }
+
+    pub fn reachable(&self) -> bool {
+        self.reachable
+    }
+
+    fn command(&self) -> Command {
+        let [q, q_dot, q_ddot] =
+            [Key::Pose, Key::PoseRate, Key::PoseAcceleration].map(|key| TABLE.read(&self.values, key));
+        Command { q, q_dot, q_ddot }.ahead(self.lead)
+    }
+
+    fn parameters(&self) -> ([f64; 6], [f64; 10], [f64; 2]) {
+        (
+            TABLE.read(&self.values, Key::Load),
+            TABLE.read(&self.values, Key::Platform),
+            TABLE.read(&self.values, Key::Spring),
+        )
+    }
+
+    fn state(&self) -> ([f64; 6], [f64; 6]) {
+        (TABLE.read(&self.values, Key::ActualPose), TABLE.read(&self.values, Key::ActualPoseRate))
+    }
+
+    fn solve(&self, q: &[f64; 6], q_dot: &[f64; 6], sliders: &SliderMotion) -> Result<ElasticSolution, String> {
+        let (load, platform, spring) = self.parameters();
+        psu6_equations::elastic_evaluate(q, q_dot, sliders, &load, &platform, &spring)
+            .map_err(|e| format!("the elastic model: {}", describe(&e)))
+    }
+
+    /// The rig's weight with the platform of the parameters (N).
+    fn weight(&self) -> f64 {
+        let [gx, gy, gz] = psu6_equations::GRAVITY;
+        let mass = self.values[TABLE.range(Key::Platform).start] + psu6_equations::SLIDERS_AND_STRUTS_MASS;
+        mass * (gx * gx + gy * gy + gz * gz).sqrt()
+    }
+
+    /// The pose at which the model, moving at the commanded rate, has exactly the commanded
+    /// acceleration. Newton's method on `M·(q̈(q) − q̈_c) = 0`, its Jacobian the struts'
+    /// stiffness `−k·Σ∇l·∇lᵀ` (the geometric and gravity terms are orders of magnitude below,
+    /// so each iteration gains that many digits).
+    fn quasi_static(&self, command: &Command) -> Result<[f64; 6], String> {
+        let sliders = command.sliders()?;
+        let stiffness = self.values[elastic::SPRING_PARAMETERS.start];
+        let weight = self.weight();
+        let mut q = command.q;
+        let mut best = f64::INFINITY;
+        for _ in 0..30 {
+            let solution = self.solve(&q, &command.q_dot, &sliders)?;
+            let m = Matrix6::from_fn(|i, j| solution.mass_matrix[i][j]);
+            let residual = m * Vector6::from_fn(|i, _| solution.q_ddot[i] - command.q_ddot[i]);
+            let size = residual.amax();
+            if size <= 1e-12 * weight {
+                return Ok(q);
+            }
+            if !(size < best) {
+                // Rounding sets the floor: accept what double arithmetic allows.
+                return if best <= 1e-9 * weight {
+                    Ok(q)
+                } else {
+                    Err(format!(
+                        "no elastic equilibrium supplies the commanded acceleration (the residual stops at {best:.3e} N, the rig weighs {weight:.3e} N)"
+                    ))
+                };
+            }
+            best = size;
+            let gradients = psu6_equations::strut_length_gradients(&q, &sliders)
+                .map_err(|e| format!("the elastic model: {}", describe(&e)))?;
+            let g = Matrix6::from_fn(|i, j| gradients[i][j]);
+            let step = (stiffness * g.transpose() * g).lu().solve(&residual).ok_or_else(|| {
+                "no elastic equilibrium: the struts' stiffness matrix is singular at this pose".to_string()
+            })?;
+            q = add(&q, &step.into());
+        }
+        Err(format!("no elastic equilibrium: the iteration did not converge (residual {best:.3e} N)"))
+    }
+
+    /// Leaving initialization: the state becomes the quasi-static start.
+    pub fn initialize(&mut self) -> Result<(), String> {
+        let command = self.command();
+        let q = self.quasi_static(&command)?;
+        TABLE.write(&mut self.values, Key::ActualPose, &q);
+        TABLE.write(&mut self.values, Key::ActualPoseRate, &command.q_dot);
+        self.started = true;
+        self.dirty = true;
+        Ok(())
+    }
+
+    /// Recomputes the outputs if anything changed (see [`super::Model::update`]).
+    pub fn update(&mut self) -> Result<Option<String>, String> {
+        if !self.dirty {
+            return Ok(None);
+        }
+        self.dirty = false;
+        self.reachable = false;
+        let command = self.command();
+        let sliders = command.sliders()?;
+        if !self.started {
+            let q = self.quasi_static(&command)?;
+            TABLE.write(&mut self.values, Key::ActualPose, &q);
+            TABLE.write(&mut self.values, Key::ActualPoseRate, &command.q_dot);
+        }
+        let (q, q_dot) = self.state();
+        let solution = self.solve(&q, &q_dot, &sliders)?;
+        let pose_error = sub(&q, &command.q);
+        let outputs: [&[f64]; 5] = [&sliders.s, &solution.forces, &pose_error, &solution.tensions, &solution.q_ddot];
+        let groups: [(Key, &[f64]); 5] = std::array::from_fn(|i| (OUTPUTS[i], outputs[i]));
+        if let Some((name, _)) = TABLE.first_non_finite(&groups) {
+            return Err(format!("output {name} overflowed: the inputs or the state are too large"));
+        }
+        for (key, group) in groups {
+            TABLE.write(&mut self.values, key, group);
+        }
+        self.frequencies_current = false;
+        self.reachable = true;
+        let time = self.time();
+        Ok(track_stroke(&mut self.outside_stroke, time, &sliders.s))
+    }
+
+    /// √eig(M⁻¹·K_e)/2π at the current state, into the outputs.
+    fn update_frequencies(&mut self) {
+        if self.frequencies_current || !self.reachable {
+            return;
+        }
+        let command = self.command();
+        let (q, q_dot) = self.state();
+        let Ok(sliders) = command.sliders() else { return };
+        let (Ok(solution), Ok(gradients)) =
+            (self.solve(&q, &q_dot, &sliders), psu6_equations::strut_length_gradients(&q, &sliders))
+        else {
+            return;
+        };
+        let mass = Matrix6::from_fn(|i, j| solution.mass_matrix[i][j]);
+        let g = Matrix6::from_fn(|i, j| gradients[i][j]);
+        let stiffness = self.values[elastic::SPRING_PARAMETERS.start] * g.transpose() * g;
+        if let Ok(frequencies) = psu6_model::elastic::generalized_frequencies(&mass, &stiffness) {
+            if frequencies.iter().all(|f| f.is_finite()) {
+                TABLE.write(&mut self.values, Key::NaturalFrequency, &frequencies);
+                self.frequencies_current = true;
+            }
+        }
+    }
+
+    /// A co-simulation step to `time`: the state integrated with the commanded motion
+    /// extrapolated from the step's start; the outputs are then those at `time`.
+    pub fn step_to(&mut self, time: f64) -> Result<(), String> {
+        let span = time - self.time();
+        let start = self.command();
+        let tolerance = self.values[elastic::INTEGRATOR_TOLERANCE];
+        let (q, q_dot) = self.state();
+        // The state as its deviation from the command: well scaled for the error control.
+        let mut y = [0.0; 12];
+        y[..6].copy_from_slice(&sub(&q, &start.q));
+        y[6..].copy_from_slice(&sub(&q_dot, &start.q_dot));
+        // Deviations below the static deflection of the rig's weight count as that large, and
+        // rates as that deflection per millisecond.
+        let stiffness = self.values[elastic::SPRING_PARAMETERS.start];
+        let deflection = self.weight() / stiffness;
+        let norm = |estimate: &[f64; 12], before: &[f64; 12], after: &[f64; 12]| {
+            let block = |range: std::ops::Range<usize>, floor: f64| {
+                let scale = range.clone().map(|i| before[i].abs().max(after[i].abs())).fold(floor, f64::max);
+                range.map(|i| estimate[i].abs()).fold(0.0, f64::max) / (tolerance * scale)
+            };
+            block(0..6, deflection).max(block(6..12, deflection * 1e3))
+        };
+        let derivative = |tau: f64, y: &[f64; 12]| -> Result<[f64; 12], String> {
+            let command = start.ahead(tau);
+            let sliders = command.sliders()?;
+            let deviation: [f64; 6] = y[..6].try_into().expect("six");
+            let rate: [f64; 6] = y[6..].try_into().expect("six");
+            let solution = self.solve(&add(&command.q, &deviation), &add(&command.q_dot, &rate), &sliders)?;
+            let mut dy = [0.0; 12];
+            dy[..6].copy_from_slice(&rate);
+            dy[6..].copy_from_slice(&sub(&solution.q_ddot, &command.q_ddot));
+            Ok(dy)
+        };
+        let mut step_size = if self.step_size > 0.0 { self.step_size } else { span };
+        match integrator::integrate(derivative, (0.0, span), &mut y, &mut step_size, norm) {
+            Ok(_) => {}
+            Err(Stop::Derivative { t, error }) => {
+                return Err(format!("at t = {}: {error}", psu6_model::display_time(self.time() + t)))
+            }
+            Err(Stop::StepSize { t, h }) => {
+                return Err(format!(
+                    "at t = {}: the integrator's step fell to {h:e} s (integrator_tolerance too tight, or the motion too violent)",
+                    psu6_model::display_time(self.time() + t)
+                ))
+            }
+        }
+        let end = start.ahead(span);
+        let deviation: [f64; 6] = y[..6].try_into().expect("six");
+        let rate: [f64; 6] = y[6..].try_into().expect("six");
+        TABLE.write(&mut self.values, Key::ActualPose, &add(&end.q, &deviation));
+        TABLE.write(&mut self.values, Key::ActualPoseRate, &add(&end.q_dot, &rate));
+        self.step_size = step_size;
+        self.lead += span;
+        self.set_time(time);
+        self.dirty = true;
+        Ok(())
+    }
+
+    pub fn states(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.values[elastic::STATES]);
+    }
+
+    pub fn set_states(&mut self, x: &[f64]) -> Result<(), String> {
+        if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+            let name = TABLE.name(elastic::STATES.start + k).expect("a state");
+            return Err(format!("state {name} is {}", x[k]));
+        }
+        self.values[elastic::STATES].copy_from_slice(x);
+        self.dirty = true;
+        Ok(())
+    }
+
+    /// The actual pose's rate and acceleration.
+    pub fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), String> {
+        self.update()?;
+        if !self.reachable {
+            return Err("the state has no valid derivatives".into());
+        }
+        dx[..6].copy_from_slice(&self.values[TABLE.range(Key::ActualPoseRate)]);
+        dx[6..].copy_from_slice(&self.values[TABLE.range(Key::ActualPoseAcceleration)]);
+        Ok(())
+    }
+
+    /// Checks the parameters before leaving initialization.
+    pub fn check_parameters(&self) -> Result<(), String> {
+        let [stiffness, damping] = TABLE.read(&self.values, Key::Spring);
+        if !(stiffness > 0.0 && stiffness <= psu6_model::geometry::MAX_STIFFNESS) {
+            return Err(format!(
+                "strut_stiffness: must be positive and at most {:e} N/m, found {stiffness}",
+                psu6_model::geometry::MAX_STIFFNESS
+            ));
+        }
+        if !(damping >= 0.0 && damping <= psu6_model::geometry::MAX_MAGNITUDE) {
+            return Err(format!("strut_damping: must be finite and not negative, found {damping}"));
+        }
+        let tolerance = self.values[elastic::INTEGRATOR_TOLERANCE];
+        if !(1e-13..=1e-2).contains(&tolerance) {
+            return Err(format!("integrator_tolerance: must be in [1e-13, 1e-2], found {tolerance}"));
+        }
+        check_platform(&TABLE.read(&self.values, Key::Platform))
+    }
+
+    fn real_signal(vr: u32) -> Result<(Role, Key), AccessError> {
+        match TABLE.locate(vr as usize) {
+            None => Err(AccessError::Unknown(vr)),
+            Some((group, _)) if group.kind != Kind::Real => Err(AccessError::WrongType(vr)),
+            Some((group, _)) => Ok((group.role, group.key)),
+        }
+    }
+
+    pub fn get_real(&mut self, vr: u32) -> Result<f64, AccessError> {
+        let (_, key) = Self::real_signal(vr)?;
+        if key == Key::NaturalFrequency {
+            self.update_frequencies();
+        }
+        Ok(self.values[vr as usize])
+    }
+
+    pub fn set_real(&mut self, vr: u32, value: f64, settable: Settable) -> Result<(), AccessError> {
+        match Self::real_signal(vr)?.0 {
+            Role::Input => {}
+            Role::Parameter if settable == Settable::InputsAndParameters => {}
+            Role::Parameter | Role::Time | Role::Output | Role::State | Role::Local => {
+                return Err(AccessError::NotSettable(vr))
+            }
+        }
+        self.values[vr as usize] = value;
+        self.dirty = true;
+        self.lead = 0.0;
+        Ok(())
+    }
+
+    pub fn get_boolean(&self, vr: u32) -> Result<bool, AccessError> {
+        match vr as usize {
+            elastic::REACHABLE => Ok(self.reachable),
+            elastic::WITHIN_STROKE => Ok(!self.outside_stroke.contains(&true)),
+            other if other < elastic::SIGNALS => Err(AccessError::WrongType(vr)),
+            _ => Err(AccessError::Unknown(vr)),
+        }
+    }
+
+    /// Bytes of the whole model, for serialized FMU states.
+    pub fn serialize(&self) -> Vec<u8> {
+        let mut bytes = Vec::with_capacity(Self::SERIALIZED_SIZE);
+        bytes.extend_from_slice(Self::MAGIC);
+        bytes.extend_from_slice(&psu6_equations::FINGERPRINT.to_le_bytes());
+        for v in self.values.iter().chain([&self.lead, &self.step_size]) {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        bytes.extend([self.reachable, self.dirty, self.started].map(u8::from));
+        bytes.extend(self.outside_stroke.map(u8::from));
+        bytes
+    }
+
+    /// The model of serialized bytes, checked as the rigid model's are.
+    pub fn from_bytes(bytes: &[u8]) -> Result<ElasticModel, String> {
+        let Some(rest) = bytes.strip_prefix(Self::MAGIC) else {
+            return Err("not this FMU's state format (version)".into());
+        };
+        if bytes.len() != Self::SERIALIZED_SIZE {
+            return Err(format!("{} bytes, a state of this FMU has {}", bytes.len(), Self::SERIALIZED_SIZE));
+        }
+        let (fingerprint, rest) = rest.split_at(16);
+        if fingerprint != psu6_equations::FINGERPRINT.to_le_bytes() {
+            return Err(format!("serialized by an FMU of another rig, not `{}`", psu6_equations::RIG_NAME));
+        }
+        let (floats, flags) = rest.split_at(8 * (elastic::SIGNALS + 2));
+        let mut numbers = [0.0; elastic::SIGNALS + 2];
+        for (index, (v, chunk)) in numbers.iter_mut().zip(floats.chunks_exact(8)).enumerate() {
+            *v = f64::from_le_bytes(chunk.try_into().expect("eight bytes"));
+            if !v.is_finite() && !elastic::INPUTS.contains(&index) {
+                let name = TABLE.name(index).unwrap_or_else(|| "the integrator's state".into());
+                return Err(format!("{name} is {v}"));
+            }
+        }
+        if let Some(flag) = flags.iter().find(|&&f| f > 1) {
+            return Err(format!("a flag byte is {flag}, not 0 or 1"));
+        }
+        let [lead, step_size] = [numbers[elastic::SIGNALS], numbers[elastic::SIGNALS + 1]];
+        if lead < 0.0 || step_size < 0.0 {
+            return Err(format!("the step lead {lead} or step size {step_size} is negative"));
+        }
+        let mut values = [0.0; elastic::SIGNALS];
+        values.copy_from_slice(&numbers[..elastic::SIGNALS]);
+        Ok(ElasticModel {
+            values,
+            reachable: flags[0] == 1,
+            dirty: true,
+            started: flags[2] == 1,
+            frequencies_current: false,
+            outside_stroke: std::array::from_fn(|i| flags[3 + i] == 1),
+            lead,
+            step_size,
+        })
+    }
+
+    const MAGIC: &'static [u8] = b"psu6-elastic-s-1";
+    /// Magic, rig fingerprint, values, lead, step size, flags (reachable, dirty, started, six
+    /// outside-stroke).
+    pub const SERIALIZED_SIZE: usize = 16 + 16 + 8 * (elastic::SIGNALS + 2) + 3 + 6;
+}

@@ -1,0 +1,284 @@
+//! The model core shared by the FMI 2 and FMI 3 shims: the rigid model and the elastic-strut
+//! model over the generated Lagrange code. No FMI types here: values are addressed by their
+//! index in the model's signal table (which the FMUs use as value references). One library
+//! serves both FMUs; the token an importer instantiates with chooses the model.
+
+mod elastic;
+mod integrator;
+mod rigid;
+
+use psu6_equations::PoseError;
+use psu6_model::signals::{self, Table};
+use psu6_model::PlatformInertia;
+
+pub use elastic::ElasticModel;
+pub use rigid::RigidModel;
+
+/// Why a signal cannot be read or written.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AccessError {
+    Unknown(u32),
+    WrongType(u32),
+    NotSettable(u32),
+}
+
+impl std::fmt::Display for AccessError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            AccessError::Unknown(vr) => write!(f, "unknown value reference {vr}"),
+            AccessError::WrongType(vr) => write!(f, "value reference {vr} has another type"),
+            AccessError::NotSettable(vr) => write!(f, "value reference {vr} cannot be set now"),
+        }
+    }
+}
+
+/// What the shims may set in the current state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Settable {
+    /// Before initialization is done: inputs and parameters.
+    InputsAndParameters,
+    Inputs,
+}
+
+/// Which model an FMU runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Which {
+    Rigid,
+    Elastic,
+}
+
+impl Which {
+    /// The GUID / instantiation token of this model's FMU for the rig this library was built for.
+    pub fn token(self) -> String {
+        match self {
+            Which::Rigid => crate::facts::guid(psu6_equations::FINGERPRINT),
+            Which::Elastic => crate::facts::elastic_guid(psu6_equations::FINGERPRINT),
+        }
+    }
+
+    /// The model an FMU with `token` runs, if this library has it.
+    pub fn of_token(token: &str) -> Option<Which> {
+        [Which::Rigid, Which::Elastic].into_iter().find(|w| w.token() == token && w.is_built())
+    }
+
+    /// The elastic model needs strut elasticity in the geometry (its parameters' defaults).
+    fn is_built(self) -> bool {
+        self == Which::Rigid || psu6_equations::SPRING_DEFAULT.is_some()
+    }
+
+    pub fn table(self) -> Table {
+        match self {
+            Which::Rigid => signals::rigid::TABLE,
+            Which::Elastic => signals::elastic::TABLE,
+        }
+    }
+}
+
+/// One instance's model, copied whole for FMU states.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(clippy::large_enum_variant)] // copied whole on purpose: FMU states are values
+pub enum Model {
+    Rigid(RigidModel),
+    Elastic(ElasticModel),
+}
+
+/// Each method of `Model` on whichever model it holds.
+macro_rules! either {
+    ($self:expr, $m:ident => $body:expr) => {
+        match $self {
+            Model::Rigid($m) => $body,
+            Model::Elastic($m) => $body,
+        }
+    };
+}
+
+impl Model {
+    pub fn new(which: Which) -> Model {
+        match which {
+            Which::Rigid => Model::Rigid(RigidModel::default()),
+            Which::Elastic => Model::Elastic(ElasticModel::default()),
+        }
+    }
+
+    pub fn which(&self) -> Which {
+        match self {
+            Model::Rigid(_) => Which::Rigid,
+            Model::Elastic(_) => Which::Elastic,
+        }
+    }
+
+    pub fn time(&self) -> f64 {
+        either!(self, m => m.time())
+    }
+
+    pub fn set_time(&mut self, time: f64) {
+        either!(self, m => m.set_time(time))
+    }
+
+    pub fn reachable(&self) -> bool {
+        either!(self, m => m.reachable())
+    }
+
+    /// Recomputes the outputs if anything changed: Err names why there are none (the Real
+    /// outputs keep their last valid values); Ok(Some) is a notice (a slider left its stroke).
+    pub fn update(&mut self) -> Result<Option<String>, String> {
+        either!(self, m => m.update())
+    }
+
+    /// Before initialization ends: the parameters' checks.
+    pub fn check_parameters(&self) -> Result<(), String> {
+        either!(self, m => m.check_parameters())
+    }
+
+    /// Leaving initialization: the elastic model finds its quasi-static start.
+    pub fn initialize(&mut self) -> Result<(), String> {
+        match self {
+            Model::Rigid(_) => Ok(()),
+            Model::Elastic(m) => m.initialize(),
+        }
+    }
+
+    /// A co-simulation step to `time`, the inputs held as the motion at its start.
+    pub fn step_to(&mut self, time: f64) -> Result<(), String> {
+        match self {
+            Model::Rigid(m) => {
+                m.step_to(time);
+                Ok(())
+            }
+            Model::Elastic(m) => m.step_to(time),
+        }
+    }
+
+    /// Whether reading `vr` needs the outputs up to date.
+    pub fn is_output(&self, vr: u32) -> bool {
+        let table = self.which().table();
+        table
+            .locate(vr as usize)
+            .is_some_and(|(group, _)| matches!(group.role, signals::Role::Output | signals::Role::Local))
+    }
+
+    pub fn get_real(&mut self, vr: u32) -> Result<f64, AccessError> {
+        either!(self, m => m.get_real(vr))
+    }
+
+    pub fn set_real(&mut self, vr: u32, value: f64, settable: Settable) -> Result<(), AccessError> {
+        either!(self, m => m.set_real(vr, value, settable))
+    }
+
+    pub fn get_boolean(&self, vr: u32) -> Result<bool, AccessError> {
+        either!(self, m => m.get_boolean(vr))
+    }
+
+    /// Value reference of `reachable`.
+    pub fn reachable_reference(&self) -> u32 {
+        match self {
+            Model::Rigid(_) => signals::rigid::REACHABLE as u32,
+            Model::Elastic(_) => signals::elastic::REACHABLE as u32,
+        }
+    }
+
+    /// The number of continuous states.
+    pub fn state_count(&self) -> usize {
+        match self {
+            Model::Rigid(_) => 0,
+            Model::Elastic(_) => ElasticModel::STATES,
+        }
+    }
+
+    pub fn states(&self, x: &mut [f64]) {
+        if let Model::Elastic(m) = self {
+            m.states(x)
+        }
+    }
+
+    pub fn set_states(&mut self, x: &[f64]) -> Result<(), String> {
+        match self {
+            Model::Rigid(_) => Ok(()),
+            Model::Elastic(m) => m.set_states(x),
+        }
+    }
+
+    /// The states' derivatives; Err if the state has none.
+    pub fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), String> {
+        match self {
+            Model::Rigid(_) => Ok(()),
+            Model::Elastic(m) => m.derivatives(dx),
+        }
+    }
+
+    pub fn serialized_size(&self) -> usize {
+        match self {
+            Model::Rigid(_) => RigidModel::SERIALIZED_SIZE,
+            Model::Elastic(_) => ElasticModel::SERIALIZED_SIZE,
+        }
+    }
+
+    pub fn serialize(&self) -> Vec<u8> {
+        either!(self, m => m.serialize())
+    }
+
+    /// The model of serialized bytes, which must be of model `which`.
+    pub fn from_bytes(which: Which, bytes: &[u8]) -> Result<Model, String> {
+        match which {
+            Which::Rigid => RigidModel::from_bytes(bytes).map(Model::Rigid),
+            Which::Elastic => ElasticModel::from_bytes(bytes).map(Model::Elastic),
+        }
+    }
+
+    /// A variable's name for messages.
+    pub fn variable_name(&self, vr: u32) -> String {
+        self.which().table().name(vr as usize).unwrap_or_else(|| "?".into())
+    }
+}
+
+/// Names a generated error for the log.
+fn describe(error: &PoseError) -> String {
+    match error {
+        PoseError::NonFinite { variable } => format!("input {variable} is not finite"),
+        other => other.to_string(),
+    }
+}
+
+/// The commanded pose and rate `lead` seconds on, the acceleration held.
+fn extrapolated(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6], lead: f64) -> ([f64; 6], [f64; 6]) {
+    if lead == 0.0 {
+        return (*q, *q_dot);
+    }
+    (
+        std::array::from_fn(|k| q[k] + lead * (q_dot[k] + 0.5 * lead * q_ddot[k])),
+        std::array::from_fn(|k| q_dot[k] + lead * q_ddot[k]),
+    )
+}
+
+/// Updates which sliders are outside their stroke; a notice for those that just left it.
+fn track_stroke(outside_stroke: &mut [bool; 6], time: f64, s: &[f64; 6]) -> Option<String> {
+    let mut notice: Option<String> = None;
+    for (i, (&s, stroke)) in s.iter().zip(psu6_equations::STROKES).enumerate() {
+        let Some([low, high]) = stroke else { continue };
+        let beyond = psu6_model::geometry::stroke_excess([low, high], s);
+        let outside = beyond > 0.0;
+        if outside && !outside_stroke[i] {
+            let text = notice.get_or_insert_with(|| format!("at t = {}:", psu6_model::display_time(time)));
+            let _ = std::fmt::Write::write_fmt(
+                text,
+                format_args!(" slider {} is {beyond:.6} m outside its stroke [{low}, {high}] m (s = {s:.6} m);", i + 1),
+            );
+        }
+        outside_stroke[i] = outside;
+    }
+    notice.map(|text| format!("{} within_stroke is false", text))
+}
+
+/// The platform parameters' plausibility, naming the parameters.
+fn check_platform(values: &[f64; 10]) -> Result<(), String> {
+    let platform = PlatformInertia::from_values(values);
+    platform.validate().map_err(|(key, message)| {
+        let names = signals::rigid::TABLE.names(signals::Key::Platform);
+        let names = match key {
+            "mass" => names[0].clone(),
+            "com" => names[1..4].join(", "),
+            _ => names[4..].join(", "),
+        };
+        format!("{names}: {message}")
+    })
+}
