@@ -17,3 +17,7 @@ pub fn guid(fingerprint: u128) -> String {
 pub fn elastic_guid(fingerprint: u128) -> String {
     guid(fingerprint ^ 0xe1a5_71c0_57a7_0000_0000_0000_0000_0000)
 }
+
+/// The elastic FMU's default `integrator_tolerance`: at it a co-simulation step of 1 ms costs a
+/// few evaluations and the slider forces stay within 1e-4 of a tight integration.
+pub const DEFAULT_INTEGRATOR_TOLERANCE: f64 = 1e-6;

@@ -211,7 +211,7 @@ pub extern "C" fn fmi2SetupExperiment(
         if !start_time.is_finite() {
             return instance.error(&format!("fmi2SetupExperiment: start time {start_time} is not finite"));
         }
-        instance.model.set_time(start_time);
+        instance.model.start_at(start_time);
         Status::Ok
     })
 }

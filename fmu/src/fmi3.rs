@@ -165,7 +165,7 @@ pub extern "C" fn fmi3EnterInitializationMode(
         if !start_time.is_finite() {
             return instance.error(&format!("fmi3EnterInitializationMode: start time {start_time} is not finite"));
         }
-        instance.model.set_time(start_time);
+        instance.model.start_at(start_time);
         instance.state = INITIALIZATION_MODE;
         Status::Ok
     })

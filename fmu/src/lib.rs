@@ -3,6 +3,8 @@
 //! co-simulation) shims. Values are addressed by the model's signal table
 //! (`psu6_model::signals`); the modelDescription is written by `psu6-fmu-package`.
 
+#[cfg(test)]
+mod elastic_cosimulation;
 pub mod facts;
 mod fmi2;
 mod fmi3;

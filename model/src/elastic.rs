@@ -386,38 +386,40 @@ pub struct Sample {
 }
 
 /// A reference integration: classic Runge–Kutta with the fixed step `dt`, from the quasi-static
-/// start, sampled every `every` steps. `commanded(t)` and `load(t)` drive it.
+/// start, sampled every `every` steps. `commanded(step_start, t)` and `load(t)` drive it; the
+/// step's start lets a command defined piecewise (per co-simulation step, say) keep one piece
+/// over each step.
 pub fn integrate(
     rig: &Rig,
     platform: &PlatformInertia,
     spring: &Spring,
-    commanded: impl Fn(f64) -> Motion,
+    commanded: impl Fn(f64, f64) -> Motion,
     load: impl Fn(f64) -> Wrench,
     (t_end, dt, every): (f64, f64, usize),
 ) -> Result<Vec<Sample>, ElasticError> {
-    let derivative = |t: f64, state: &State| -> Result<(State, Response, Motion), ElasticError> {
-        let motion = commanded(t);
+    let derivative = |start: f64, t: f64, state: &State| -> Result<(State, Response, Motion), ElasticError> {
+        let motion = commanded(start, t);
         let sliders = rig.slider_command(&motion)?;
         let response = rig.elastic_response(platform, spring, state, &sliders, &load(t))?;
         Ok((State { q: state.q_dot, q_dot: response.q_ddot }, response, motion))
     };
     let axpy = |s: &State, h: f64, k: &State| State { q: s.q + h * k.q, q_dot: s.q_dot + h * k.q_dot };
-    let start = commanded(0.0);
+    let start = commanded(0.0, 0.0);
     let mut state = State { q: rig.quasi_static_pose(platform, spring, &start, &load(0.0))?, q_dot: start.qd };
     let steps = (t_end / dt).round() as usize;
     let mut samples = Vec::with_capacity(steps / every + 1);
     for step in 0..=steps {
         let t = step as f64 * dt;
-        let (k1, response, motion) = derivative(t, &state)?;
+        let (k1, response, motion) = derivative(t, t, &state)?;
         if step % every == 0 {
             samples.push(Sample { t, state, commanded: motion, response });
         }
         if step == steps {
             break;
         }
-        let (k2, ..) = derivative(t + 0.5 * dt, &axpy(&state, 0.5 * dt, &k1))?;
-        let (k3, ..) = derivative(t + 0.5 * dt, &axpy(&state, 0.5 * dt, &k2))?;
-        let (k4, ..) = derivative(t + dt, &axpy(&state, dt, &k3))?;
+        let (k2, ..) = derivative(t, t + 0.5 * dt, &axpy(&state, 0.5 * dt, &k1))?;
+        let (k3, ..) = derivative(t, t + 0.5 * dt, &axpy(&state, 0.5 * dt, &k2))?;
+        let (k4, ..) = derivative(t, t + dt, &axpy(&state, dt, &k3))?;
         let sum = State {
             q: k1.q + 2.0 * k2.q + 2.0 * k3.q + k4.q,
             q_dot: k1.q_dot + 2.0 * k2.q_dot + 2.0 * k3.q_dot + k4.q_dot,

@@ -36,7 +36,7 @@ fn without_damping_the_energy_balances_the_work() {
             &rig,
             &rig.platform,
             &spring,
-            |t| motion::sine6(2.0, 2.0, t),
+            |_, t| motion::sine6(2.0, 2.0, t),
             |_| load,
             (duration, dt, 1),
         )
@@ -120,7 +120,7 @@ fn pure_pitch_keeps_the_mirror_symmetry() {
         &rig,
         &rig.platform,
         &spring,
-        |t| motion::pure_pitch(10f64.to_radians(), 1.0, t),
+        |_, t| motion::pure_pitch(10f64.to_radians(), 1.0, t),
         |_| Wrench::default(),
         (0.05, 1e-4, 10),
     )

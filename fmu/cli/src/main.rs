@@ -237,6 +237,9 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
             let out = out.unwrap_or_else(|| root.join("target/fmu"));
             let fmus = psu6::pack::build_fmus(&root, &geometry, &out).map_err(|e| e.to_string())?;
             println!("{}\n{}", fmus.fmi2.display(), fmus.fmi3.display());
+            if let Some((fmi2, fmi3)) = &fmus.elastic {
+                println!("{}\n{}", fmi2.display(), fmi3.display());
+            }
             eprintln!("the FMU binaries need {}", fmus.requirement);
             Ok(ExitCode::SUCCESS)
         }

@@ -9,6 +9,7 @@ use std::process::{Command, Stdio};
 
 use psu6_fmu_package::description::{self, fmi2, fmi3};
 use psu6_fmu_package::documentation;
+use psu6_fmu_package::variables::Model;
 use psu6_model::{GeometryError, Rig};
 
 /// Why packaging failed.
@@ -52,24 +53,44 @@ pub fn find_workspace(given: Option<&Path>) -> Result<PathBuf, String> {
     })
 }
 
-/// Paths of the two FMUs written, and what they need to load.
+/// Paths of the FMUs written, and what they need to load.
 #[derive(Debug, Clone)]
 pub struct Fmus {
     pub fmi2: PathBuf,
     pub fmi3: PathBuf,
+    /// The elastic-strut FMUs (FMI 2, FMI 3), for a geometry with strut elasticity.
+    pub elastic: Option<(PathBuf, PathBuf)>,
     pub requirement: String,
 }
 
-/// Everything that describes the rig to an importer.
-pub fn describe(rig: &Rig) -> description::Rig {
-    description::Rig {
-        name: rig.name.clone(),
-        guid: psu6_fmu_package::facts::guid(psu6_model::fingerprint(rig)),
-        parameter_starts: [&rig.platform.values()[..], &[psu6_model::kinematics::DEFAULT_MAX_JACOBIAN_CONDITION]].concat(),
-        description: format!(
-            "6-PSU wind-tunnel manipulator {}: slider positions and driving forces from the platform pose, by generated closed-form Lagrange equations",
-            rig.name
+/// Everything that describes the rig's `model` to an importer.
+pub fn describe(rig: &Rig, model: Model) -> description::Rig {
+    let fingerprint = psu6_model::fingerprint(rig);
+    let platform = rig.platform.values();
+    let (name, guid, parameter_starts, what) = match model {
+        Model::Rigid => (
+            rig.name.clone(),
+            psu6_fmu_package::facts::guid(fingerprint),
+            [&platform[..], &[psu6_model::kinematics::DEFAULT_MAX_JACOBIAN_CONDITION]].concat(),
+            "slider positions and driving forces from the platform pose, by generated closed-form Lagrange equations",
         ),
+        Model::Elastic => {
+            let spring = psu6_model::elastic::Spring::of(rig)
+                .unwrap_or(psu6_model::elastic::Spring { stiffness: 0.0, damping: 0.0 });
+            (
+                format!("{}_elastic", rig.name),
+                psu6_fmu_package::facts::elastic_guid(fingerprint),
+                [&platform[..], &[spring.stiffness, spring.damping, psu6_fmu_package::facts::DEFAULT_INTEGRATOR_TOLERANCE]].concat(),
+                "elastic struts: slider forces, pose error, strut tensions and natural frequencies from the commanded pose, by generated closed-form Lagrange equations",
+            )
+        }
+    };
+    description::Rig {
+        name,
+        model,
+        guid,
+        parameter_starts,
+        description: format!("6-PSU wind-tunnel manipulator {}: {what}", rig.name),
         generation_tool: format!("psu6 {}", env!("CARGO_PKG_VERSION")),
         // Only a time that does not change the bytes of a rebuild (reproducible-builds.org).
         generation_date_and_time: std::env::var("SOURCE_DATE_EPOCH")
@@ -282,31 +303,36 @@ pub fn build_fmus(workspace: &Path, geometry: &Path, out: &Path) -> Result<Fmus,
     let library = build_library(workspace, &geometry, &linker)?;
     let binary = std::fs::read(&library).map_err(|e| PackError::Io(library.clone(), e))?;
     std::fs::create_dir_all(out).map_err(|e| PackError::Io(out.to_path_buf(), e))?;
-    let described = describe(&rig);
-    let page = documentation::index_html(&described, &geometry_rows(&rig)).into_bytes();
-    let name = &rig.name;
-    let fmus = Fmus {
-        fmi2: out.join(format!("{name}.fmu")),
-        fmi3: out.join(format!("{name}_fmi3.fmu")),
-        requirement: linker.requirement(),
+    // One library serves both models: the token an importer instantiates with chooses.
+    let write_pair = |model: Model| -> Result<(PathBuf, PathBuf), PackError> {
+        let described = describe(&rig, model);
+        let page = documentation::index_html(&described, &geometry_rows(&rig)).into_bytes();
+        let name = &described.name;
+        let paths = (out.join(format!("{name}.fmu")), out.join(format!("{name}_fmi3.fmu")));
+        write_fmu(
+            &paths.0,
+            &[
+                ("modelDescription.xml".into(), fmi2::xml(&described).into_bytes()),
+                (format!("binaries/linux64/{name}.so"), binary.clone()),
+                ("documentation/index.html".into(), page.clone()),
+            ],
+        )?;
+        write_fmu(
+            &paths.1,
+            &[
+                ("modelDescription.xml".into(), fmi3::xml(&described).into_bytes()),
+                (format!("binaries/x86_64-linux/{name}.so"), binary.clone()),
+                ("documentation/index.html".into(), page),
+            ],
+        )?;
+        Ok(paths)
     };
-    write_fmu(
-        &fmus.fmi2,
-        &[
-            ("modelDescription.xml".into(), fmi2::xml(&described).into_bytes()),
-            (format!("binaries/linux64/{name}.so"), binary.clone()),
-            ("documentation/index.html".into(), page.clone()),
-        ],
-    )?;
-    write_fmu(
-        &fmus.fmi3,
-        &[
-            ("modelDescription.xml".into(), fmi3::xml(&described).into_bytes()),
-            (format!("binaries/x86_64-linux/{name}.so"), binary),
-            ("documentation/index.html".into(), page),
-        ],
-    )?;
-    Ok(fmus)
+    let (fmi2, fmi3) = write_pair(Model::Rigid)?;
+    let elastic = match rig.strut.elasticity {
+        Some(_) => Some(write_pair(Model::Elastic)?),
+        None => None,
+    };
+    Ok(Fmus { fmi2, fmi3, elastic, requirement: linker.requirement() })
 }
 
 #[cfg(test)]

@@ -5,13 +5,15 @@ use serde::{Deserialize, Serialize};
 
 pub use psu6_fmu::facts::LOG_CATEGORIES;
 
-use crate::variables::{self, Causality, Kind, Quantity, Variable, DEGREES_PER_RADIAN};
+use crate::variables::{self, Causality, Kind, Model, Quantity, Variable, DEGREES_PER_RADIAN};
 
-/// What differs between rigs.
+/// What differs between rigs and models.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Rig {
-    /// The geometry's name: model name and model identifier.
+    /// The model name and model identifier: the geometry's name, `_elastic` added for the
+    /// elastic model.
     pub name: String,
+    pub model: Model,
     /// From `psu6_fmu::facts::guid`.
     pub guid: String,
     /// Start values of the parameters, in table order.
@@ -25,7 +27,11 @@ pub struct Rig {
 impl Rig {
     /// The start value of parameter `v`.
     pub fn parameter_start(&self, v: &Variable) -> f64 {
-        self.parameter_starts[(v.value_reference - variables::FIRST_PARAMETER) as usize]
+        self.parameter_starts[(v.value_reference - self.model.first_parameter()) as usize]
+    }
+
+    pub fn variables(&self) -> Vec<Variable> {
+        variables::table(self.model)
     }
 }
 
@@ -322,6 +328,9 @@ pub mod fmi2 {
         pub start: Option<String>,
         #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
         pub min: Option<String>,
+        /// 1-based index of the state this is the derivative of.
+        #[serde(rename = "@derivative", default, skip_serializing_if = "Option::is_none")]
+        pub derivative: Option<u32>,
     }
 
     #[derive(Serialize, Deserialize, Debug, PartialEq)]
@@ -331,6 +340,8 @@ pub mod fmi2 {
     pub struct ModelStructure {
         #[serde(rename = "Outputs")]
         pub outputs: Unknowns,
+        #[serde(rename = "Derivatives", default, skip_serializing_if = "Option::is_none")]
+        pub derivatives: Option<Unknowns>,
         #[serde(rename = "InitialUnknowns")]
         pub initial_unknowns: Unknowns,
     }
@@ -351,19 +362,29 @@ pub mod fmi2 {
     }
 
     pub fn model_description(rig: &Rig) -> ModelDescription {
-        let table = variables::table();
+        let table = rig.variables();
         // Index = value reference + 1: the table is in value-reference order from 0.
         let index = |vr: u32| vr + 1;
-        let unknowns = |at_initialization: bool| Unknowns {
+        let unknown = |v: &Variable, at_initialization: bool| Unknown {
+            index: index(v.value_reference),
+            dependencies: ints(
+                &variables::dependencies(rig.model, v, at_initialization).into_iter().map(index).collect::<Vec<_>>(),
+            ),
+        };
+        let outputs = Unknowns {
+            unknowns: table.iter().filter(|v| v.causality == Causality::Output).map(|v| unknown(v, false)).collect(),
+        };
+        // In the order of the states they are the derivatives of: that is the state vector.
+        let mut derivatives: Vec<&Variable> = table.iter().filter(|v| v.derivative_of.is_some()).collect();
+        derivatives.sort_by_key(|v| v.derivative_of);
+        let derivatives = (!derivatives.is_empty())
+            .then(|| Unknowns { unknowns: derivatives.iter().map(|v| unknown(v, false)).collect() });
+        // Outputs, states and derivatives, in index order.
+        let initial_unknowns = Unknowns {
             unknowns: table
                 .iter()
-                .filter(|v| v.causality == Causality::Output)
-                .map(|v| Unknown {
-                    index: index(v.value_reference),
-                    dependencies: ints(
-                        &variables::dependencies(v, at_initialization).into_iter().map(index).collect::<Vec<_>>(),
-                    ),
-                })
+                .filter(|v| v.causality == Causality::Output || v.is_state || v.derivative_of.is_some())
+                .map(|v| unknown(v, true))
                 .collect(),
         };
         ModelDescription {
@@ -423,13 +444,14 @@ pub mod fmi2 {
                                 declared_type: declared_type(v),
                                 start: start(v, rig),
                                 min: v.min.map(real),
+                                derivative: v.derivative_of.map(index),
                             }),
                             Kind::Boolean => Value::Boolean(Boolean {}),
                         },
                     })
                     .collect(),
             },
-            model_structure: ModelStructure { outputs: unknowns(false), initial_unknowns: unknowns(true) },
+            model_structure: ModelStructure { outputs, derivatives, initial_unknowns },
         }
     }
 
@@ -540,6 +562,9 @@ pub mod fmi3 {
         pub start: Option<String>,
         #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
         pub min: Option<String>,
+        /// Value reference of the state this is the derivative of.
+        #[serde(rename = "@derivative", default, skip_serializing_if = "Option::is_none")]
+        pub derivative: Option<u32>,
     }
 
     #[derive(Serialize, Deserialize, Debug, PartialEq)]
@@ -565,6 +590,7 @@ pub mod fmi3 {
     #[derive(Serialize, Deserialize, Debug, PartialEq)]
     pub enum Unknown {
         Output(Dependency),
+        ContinuousStateDerivative(Dependency),
         InitialUnknown(Dependency),
     }
 
@@ -577,14 +603,19 @@ pub mod fmi3 {
     }
 
     pub fn model_description(rig: &Rig) -> ModelDescription {
-        let table = variables::table();
+        let table = rig.variables();
         let outputs = || table.iter().filter(|v| v.causality == Causality::Output);
         let dependency = |v: &Variable, at_initialization| Dependency {
             value_reference: v.value_reference,
-            dependencies: ints(&variables::dependencies(v, at_initialization)),
+            dependencies: ints(&variables::dependencies(rig.model, v, at_initialization)),
         };
         let mut unknowns: Vec<Unknown> = outputs().map(|v| Unknown::Output(dependency(v, false))).collect();
-        unknowns.extend(outputs().map(|v| Unknown::InitialUnknown(dependency(v, true))));
+        let mut derivatives: Vec<&Variable> = table.iter().filter(|v| v.derivative_of.is_some()).collect();
+        derivatives.sort_by_key(|v| v.derivative_of);
+        unknowns.extend(derivatives.iter().map(|v| Unknown::ContinuousStateDerivative(dependency(v, false))));
+        let initial_unknowns =
+            table.iter().filter(|v| v.causality == Causality::Output || v.is_state || v.derivative_of.is_some());
+        unknowns.extend(initial_unknowns.map(|v| Unknown::InitialUnknown(dependency(v, true))));
         ModelDescription {
             fmi_version: "3.0".into(),
             model_name: rig.name.clone(),
@@ -631,6 +662,7 @@ pub mod fmi3 {
                             declared_type: declared_type(v),
                             start: start(v, rig),
                             min: v.min.map(real),
+                            derivative: v.derivative_of,
                         }),
                         Kind::Boolean => Variable3::Boolean(Boolean {
                             name: v.name.clone(),

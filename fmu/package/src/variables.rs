@@ -1,9 +1,33 @@
-//! The FMU's variables: the rigid model's signals as FMI sees them. A signal's index in
-//! `psu6_model::signals::rigid::TABLE` is its value reference (and its place in ModelVariables).
+//! The FMU's variables: a model's signals as FMI sees them. A signal's index in the model's
+//! table (`psu6_model::signals`) is its value reference (and its place in ModelVariables).
 
-use psu6_model::signals::rigid::{self, TABLE};
-use psu6_model::signals::{Key, Role};
+use psu6_model::signals::{elastic, rigid, Group, Key, Role, Table};
 pub use psu6_model::signals::{Kind, Quantity, Unit, DEGREES_PER_RADIAN};
+
+/// Which model an FMU packages.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Model {
+    Rigid,
+    /// With continuous states: the actual pose and its rate.
+    Elastic,
+}
+
+impl Model {
+    pub fn table(self) -> Table {
+        match self {
+            Model::Rigid => rigid::TABLE,
+            Model::Elastic => elastic::TABLE,
+        }
+    }
+
+    /// The first parameter's value reference (parameters are last and contiguous).
+    pub fn first_parameter(self) -> u32 {
+        match self {
+            Model::Rigid => rigid::PLATFORM_PARAMETERS.start as u32,
+            Model::Elastic => elastic::PLATFORM_PARAMETERS.start as u32,
+        }
+    }
+}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Causality {
@@ -37,49 +61,86 @@ pub struct Variable {
     pub kind: Kind,
     pub quantity: Quantity,
     pub description: String,
-    /// For outputs: the groups they depend on.
+    /// For outputs and state derivatives: the groups they depend on.
     pub depends_on: &'static [Key],
     /// The smallest physical value, where there is one.
     pub min: Option<f64>,
+    /// A continuous state.
+    pub is_state: bool,
+    /// For a state's derivative: the state's value reference.
+    pub derivative_of: Option<u32>,
 }
 
-/// The ten platform parameters' value references start here.
-pub const FIRST_PARAMETER: u32 = rigid::PLATFORM_PARAMETERS.start as u32;
+fn group_of(table: &Table, key: Key) -> &'static Group {
+    table.locate(table.range(key).start).expect("a group of the table").0
+}
 
-/// Every variable, in value-reference order (which is also modelDescription order).
-pub fn table() -> Vec<Variable> {
-    TABLE
+/// Every variable of `model`, in value-reference order (which is also modelDescription order).
+pub fn table(model: Model) -> Vec<Variable> {
+    let table = model.table();
+    // Which group each group is the derivative of.
+    let states: Vec<Key> = table.0.iter().filter(|g| g.role == Role::State).map(|g| g.key).collect();
+    table
         .signals()
         .into_iter()
-        .map(|s| Variable {
-            value_reference: s.index as u32,
-            causality: match s.role {
-                Role::Time => Causality::Independent,
-                Role::Input => Causality::Input,
-                Role::Output => Causality::Output,
-                Role::Parameter => Causality::Parameter,
-                Role::State | Role::Local => Causality::Local,
-            },
-            name: s.name,
-            kind: s.kind,
-            quantity: s.quantity,
-            description: s.description,
-            depends_on: s.depends_on,
-            min: s.min,
+        .map(|s| {
+            let derivative_of = states
+                .iter()
+                .find(|&&state| elastic::derivative(state) == Some(s.key))
+                .map(|&state| (table.range(state).start + s.member) as u32);
+            Variable {
+                value_reference: s.index as u32,
+                causality: match s.role {
+                    Role::Time => Causality::Independent,
+                    Role::Input => Causality::Input,
+                    Role::Output => Causality::Output,
+                    Role::Parameter => Causality::Parameter,
+                    Role::State | Role::Local => Causality::Local,
+                },
+                is_state: s.role == Role::State,
+                derivative_of,
+                name: s.name,
+                kind: s.kind,
+                quantity: s.quantity,
+                description: s.description,
+                depends_on: s.depends_on,
+                min: s.min,
+            }
         })
         .collect()
 }
 
-/// Value references of what an output depends on: its inputs (in `Outputs`), and with
-/// `at_initialization` its parameters too (in `InitialUnknowns`).
-pub fn dependencies(v: &Variable, at_initialization: bool) -> Vec<u32> {
-    let counted = |key: &&Key| match TABLE.locate(TABLE.range(**key).start).map(|(group, _)| group.role) {
-        Some(Role::Input) => true,
-        Some(Role::Parameter) => at_initialization,
-        _ => false,
-    };
-    let mut refs: Vec<u32> =
-        v.depends_on.iter().filter(counted).flat_map(|&key| TABLE.range(key)).map(|i| i as u32).collect();
+/// Whether `v` is listed in ModelStructure: outputs and state derivatives.
+pub fn is_unknown(v: &Variable) -> bool {
+    v.causality == Causality::Output || v.derivative_of.is_some()
+}
+
+/// Value references of what an unknown depends on: inputs and continuous states (in `Outputs`
+/// and `Derivatives`), and with `at_initialization` inputs and parameters (in
+/// `InitialUnknowns`), where the states are themselves computed from the inputs and parameters.
+pub fn dependencies(model: Model, v: &Variable, at_initialization: bool) -> Vec<u32> {
+    let table = model.table();
+    // A state that is another state's derivative (a rate) is known: it depends on itself.
+    if v.is_state && !at_initialization {
+        return vec![v.value_reference];
+    }
+    let everything_known: Vec<Key> =
+        table.0.iter().filter(|g| g.role == Role::Input || g.role == Role::Parameter).map(|g| g.key).collect();
+    let mut keys: Vec<Key> = Vec::new();
+    if v.is_state {
+        keys.extend(&everything_known);
+    }
+    for &key in v.depends_on {
+        match group_of(&table, key).role {
+            Role::Input => keys.push(key),
+            Role::Parameter if at_initialization => keys.push(key),
+            Role::State if at_initialization => keys.extend(&everything_known),
+            Role::State => keys.push(key),
+            _ => {}
+        }
+    }
+    let mut refs: Vec<u32> = keys.iter().flat_map(|&key| table.range(key)).map(|i| i as u32).collect();
     refs.sort_unstable();
+    refs.dedup();
     refs
 }

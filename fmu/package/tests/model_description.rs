@@ -2,11 +2,14 @@
 //! script against: exact names, SI units, deg display units, dependencies.
 
 use psu6_fmu_package::description::{date_and_time, fmi2, fmi3, parse, Rig};
-use psu6_fmu_package::variables::{table, Causality, FIRST_PARAMETER};
+use psu6_fmu_package::variables::{table, Causality, Model};
+
+const FIRST_PARAMETER: u32 = psu6_model::signals::rigid::PLATFORM_PARAMETERS.start as u32;
 
 fn rig() -> Rig {
     Rig {
         name: "test_rig".into(),
+        model: Model::Rigid,
         guid: psu6_fmu_package::facts::guid(0x0123_4567_89ab_cdef_0011_2233_4455_6677),
         parameter_starts: vec![20.0, 0.05, 0.0, -0.03, 0.5, 2.0, 2.3, 0.0, -0.08, 0.0, 1e6],
         description: "a <test> & \"rig\"".into(),
@@ -76,7 +79,7 @@ fn fmi3_parses_back_to_the_same_description() {
 
 #[test]
 fn variable_names_are_the_documented_ones() {
-    let names: Vec<String> = table().iter().map(|v| v.name.clone()).collect();
+    let names: Vec<String> = table(Model::Rigid).iter().map(|v| v.name.clone()).collect();
     let mut expected = vec!["time".to_string()];
     let pose = ["x", "y", "z", "roll", "pitch", "yaw"];
     for suffix in ["", "_dot", "_ddot"] {
@@ -93,7 +96,7 @@ fn variable_names_are_the_documented_ones() {
     );
     expected.push("max_jacobian_condition".into());
     assert_eq!(names, expected);
-    for (k, v) in table().iter().enumerate() {
+    for (k, v) in table(Model::Rigid).iter().enumerate() {
         assert_eq!(v.value_reference as usize, k);
     }
 }
@@ -123,12 +126,12 @@ fn angles_are_radians_shown_in_degrees_and_parameters_start_at_the_rig() {
 #[test]
 fn outputs_depend_on_what_they_are_computed_from() {
     let md = fmi2::model_description(&rig());
-    let index_of = |name: &str| table().iter().position(|v| v.name == name).unwrap() as u32 + 1;
+    let index_of = |name: &str| table(Model::Rigid).iter().position(|v| v.name == name).unwrap() as u32 + 1;
     let deps = |name: &str, unknowns: &fmi2::Unknowns| {
         unknowns.unknowns.iter().find(|u| u.index == index_of(name)).unwrap().dependencies.clone()
     };
     let outputs = &md.model_structure.outputs;
-    assert_eq!(outputs.unknowns.len(), table().iter().filter(|v| v.causality == Causality::Output).count());
+    assert_eq!(outputs.unknowns.len(), table(Model::Rigid).iter().filter(|v| v.causality == Causality::Output).count());
     assert_eq!(deps("L3", outputs), "2 3 4 5 6 7");
     assert_eq!(deps("F6", outputs), (2..=25).map(|i| i.to_string()).collect::<Vec<_>>().join(" "));
     let initial = deps("F1", &md.model_structure.initial_unknowns);

@@ -15,8 +15,7 @@ use super::{check_platform, describe, extrapolated, track_stroke, AccessError, S
 const OUTPUTS: [Key; 5] =
     [Key::SliderPosition, Key::SliderForce, Key::PoseError, Key::StrutTension, Key::ActualPoseAcceleration];
 
-/// The default `integrator_tolerance`.
-pub const DEFAULT_TOLERANCE: f64 = 1e-6;
+use crate::facts::DEFAULT_INTEGRATOR_TOLERANCE as DEFAULT_TOLERANCE;
 
 /// The whole state of one instance's elastic model (copied for FMU states).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -32,8 +31,8 @@ pub struct ElasticModel {
     /// Initialization is over: the states are the model's own (before, they follow the
     /// quasi-static start of the inputs).
     started: bool,
-    /// How far past the inputs' time the commanded motion is extrapolated (s), as in the rigid model.
-    lead: f64,
+    /// When the inputs were last set, as in the rigid model.
+    inputs_time: f64,
     /// The integrator's next step size (s).
     step_size: f64,
 }
@@ -51,7 +50,7 @@ impl Default for ElasticModel {
             dirty: true,
             frequencies_current: false,
             started: false,
-            lead: 0.0,
+            inputs_time: 0.0,
             step_size: 0.0,
         }
     }
@@ -95,6 +94,13 @@ impl ElasticModel {
 
     pub fn set_time(&mut self, time: f64) {
         self.values[elastic::TIME] = time;
+        self.dirty = true;
+    }
+
+    /// The start time: the inputs are the motion at it.
+    pub fn start_at(&mut self, time: f64) {
+        self.set_time(time);
+        self.inputs_time = time;
     }
 
     pub fn reachable(&self) -> bool {
@@ -104,7 +110,7 @@ impl ElasticModel {
     fn command(&self) -> Command {
         let [q, q_dot, q_ddot] =
             [Key::Pose, Key::PoseRate, Key::PoseAcceleration].map(|key| TABLE.read(&self.values, key));
-        Command { q, q_dot, q_ddot }.ahead(self.lead)
+        Command { q, q_dot, q_ddot }.ahead(self.time() - self.inputs_time)
     }
 
     fn parameters(&self) -> ([f64; 6], [f64; 10], [f64; 2]) {
@@ -150,7 +156,8 @@ impl ElasticModel {
             if size <= 1e-12 * weight {
                 return Ok(q);
             }
-            if !(size < best) {
+            let improved = size < best;
+            if !improved {
                 // Rounding sets the floor: accept what double arithmetic allows.
                 return if best <= 1e-9 * weight {
                     Ok(q)
@@ -290,9 +297,7 @@ impl ElasticModel {
         TABLE.write(&mut self.values, Key::ActualPose, &add(&end.q, &deviation));
         TABLE.write(&mut self.values, Key::ActualPoseRate, &add(&end.q_dot, &rate));
         self.step_size = step_size;
-        self.lead += span;
         self.set_time(time);
-        self.dirty = true;
         Ok(())
     }
 
@@ -330,7 +335,7 @@ impl ElasticModel {
                 psu6_model::geometry::MAX_STIFFNESS
             ));
         }
-        if !(damping >= 0.0 && damping <= psu6_model::geometry::MAX_MAGNITUDE) {
+        if !(0.0..=psu6_model::geometry::MAX_MAGNITUDE).contains(&damping) {
             return Err(format!("strut_damping: must be finite and not negative, found {damping}"));
         }
         let tolerance = self.values[elastic::INTEGRATOR_TOLERANCE];
@@ -358,7 +363,8 @@ impl ElasticModel {
 
     pub fn set_real(&mut self, vr: u32, value: f64, settable: Settable) -> Result<(), AccessError> {
         match Self::real_signal(vr)?.0 {
-            Role::Input => {}
+            // The inputs are the commanded motion at this time, extrapolated from it.
+            Role::Input => self.inputs_time = self.time(),
             Role::Parameter if settable == Settable::InputsAndParameters => {}
             Role::Parameter | Role::Time | Role::Output | Role::State | Role::Local => {
                 return Err(AccessError::NotSettable(vr))
@@ -366,7 +372,6 @@ impl ElasticModel {
         }
         self.values[vr as usize] = value;
         self.dirty = true;
-        self.lead = 0.0;
         Ok(())
     }
 
@@ -384,7 +389,7 @@ impl ElasticModel {
         let mut bytes = Vec::with_capacity(Self::SERIALIZED_SIZE);
         bytes.extend_from_slice(Self::MAGIC);
         bytes.extend_from_slice(&psu6_equations::FINGERPRINT.to_le_bytes());
-        for v in self.values.iter().chain([&self.lead, &self.step_size]) {
+        for v in self.values.iter().chain([&self.inputs_time, &self.step_size]) {
             bytes.extend_from_slice(&v.to_le_bytes());
         }
         bytes.extend([self.reachable, self.dirty, self.started].map(u8::from));
@@ -416,9 +421,9 @@ impl ElasticModel {
         if let Some(flag) = flags.iter().find(|&&f| f > 1) {
             return Err(format!("a flag byte is {flag}, not 0 or 1"));
         }
-        let [lead, step_size] = [numbers[elastic::SIGNALS], numbers[elastic::SIGNALS + 1]];
-        if lead < 0.0 || step_size < 0.0 {
-            return Err(format!("the step lead {lead} or step size {step_size} is negative"));
+        let [inputs_time, step_size] = [numbers[elastic::SIGNALS], numbers[elastic::SIGNALS + 1]];
+        if step_size < 0.0 {
+            return Err(format!("the integrator's step size {step_size} is negative"));
         }
         let mut values = [0.0; elastic::SIGNALS];
         values.copy_from_slice(&numbers[..elastic::SIGNALS]);
@@ -429,13 +434,13 @@ impl ElasticModel {
             started: flags[2] == 1,
             frequencies_current: false,
             outside_stroke: std::array::from_fn(|i| flags[3 + i] == 1),
-            lead,
+            inputs_time,
             step_size,
         })
     }
 
     const MAGIC: &'static [u8] = b"psu6-elastic-s-1";
-    /// Magic, rig fingerprint, values, lead, step size, flags (reachable, dirty, started, six
+    /// Magic, rig fingerprint, values, inputs' time, step size, flags (reachable, dirty, started, six
     /// outside-stroke).
     pub const SERIALIZED_SIZE: usize = 16 + 16 + 8 * (elastic::SIGNALS + 2) + 3 + 6;
 }

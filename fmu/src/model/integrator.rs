@@ -83,7 +83,8 @@ pub fn integrate<const N: usize, E>(
             }
         } else {
             step *= factor.min(1.0);
-            if !(step > 1e-14 * t.abs().max(span)) {
+            let resolvable = step > 1e-14 * t.abs().max(span);
+            if !resolvable {
                 return Err(Stop::StepSize { t, h: step });
             }
         }

@@ -111,8 +111,14 @@ impl Model {
         either!(self, m => m.time())
     }
 
+    /// Model exchange's time; the inputs' motion is extrapolated to it until they are set again.
     pub fn set_time(&mut self, time: f64) {
         either!(self, m => m.set_time(time))
+    }
+
+    /// The start time (setup or initialization).
+    pub fn start_at(&mut self, time: f64) {
+        either!(self, m => m.start_at(time))
     }
 
     pub fn reachable(&self) -> bool {
@@ -239,7 +245,7 @@ fn describe(error: &PoseError) -> String {
     }
 }
 
-/// The commanded pose and rate `lead` seconds on, the acceleration held.
+/// The commanded pose and rate `lead` seconds after the inputs' time, the acceleration held.
 fn extrapolated(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6], lead: f64) -> ([f64; 6], [f64; 6]) {
     if lead == 0.0 {
         return (*q, *q_dot);

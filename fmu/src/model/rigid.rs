@@ -23,9 +23,10 @@ pub struct RigidModel {
     outside_stroke: [bool; 6],
     /// Inputs or parameters changed since the last evaluation.
     dirty: bool,
-    /// How far past the inputs' time the outputs are evaluated (s): the co-simulation step just
-    /// taken, with the commanded motion extrapolated over it; zero once an input is set.
-    lead: f64,
+    /// When the inputs were last set: the outputs are those of the commanded motion
+    /// extrapolated from then to the current time (a co-simulation step, or model exchange's
+    /// time advancing between two sets of the inputs).
+    inputs_time: f64,
 }
 
 impl Default for RigidModel {
@@ -33,7 +34,7 @@ impl Default for RigidModel {
         let mut values = [0.0; rigid::SIGNALS];
         TABLE.write(&mut values, Key::Platform, &psu6_equations::PLATFORM_DEFAULT);
         values[rigid::MAX_JACOBIAN_CONDITION] = psu6_model::kinematics::DEFAULT_MAX_JACOBIAN_CONDITION;
-        RigidModel { values, reachable: false, outside_stroke: [false; 6], dirty: true, lead: 0.0 }
+        RigidModel { values, reachable: false, outside_stroke: [false; 6], dirty: true, inputs_time: 0.0 }
     }
 }
 
@@ -48,14 +49,19 @@ impl RigidModel {
 
     pub fn set_time(&mut self, time: f64) {
         self.values[rigid::TIME] = time;
+        self.dirty = true;
+    }
+
+    /// The start time: the inputs are the motion at it.
+    pub fn start_at(&mut self, time: f64) {
+        self.set_time(time);
+        self.inputs_time = time;
     }
 
     /// A co-simulation step to `time`: the outputs are those of the commanded motion
     /// extrapolated over the step (the inputs held are the motion at the step's start).
     pub fn step_to(&mut self, time: f64) {
-        self.lead += time - self.time();
         self.set_time(time);
-        self.dirty = true;
     }
 
     pub fn reachable(&self) -> bool {
@@ -78,7 +84,7 @@ impl RigidModel {
         self.reachable = false;
         let [q, q_dot, q_ddot, load] =
             [Key::Pose, Key::PoseRate, Key::PoseAcceleration, Key::Load].map(|key| TABLE.read(&self.values, key));
-        let (q, q_dot) = extrapolated(&q, &q_dot, &q_ddot, self.lead);
+        let (q, q_dot) = extrapolated(&q, &q_dot, &q_ddot, self.time() - self.inputs_time);
         let platform = TABLE.read(&self.values, Key::Platform);
         let Solution { s, s_dot, s_ddot, jacobian, forces } =
             psu6_equations::evaluate(&q, &q_dot, &q_ddot, &load, &platform).map_err(|e| describe(&e))?;
@@ -127,7 +133,8 @@ impl RigidModel {
 
     pub fn set_real(&mut self, vr: u32, value: f64, settable: Settable) -> Result<(), AccessError> {
         match Self::real_signal(vr)? {
-            Role::Input => {}
+            // The inputs are the commanded motion at this time, extrapolated from it.
+            Role::Input => self.inputs_time = self.time(),
             Role::Parameter if settable == Settable::InputsAndParameters => {}
             Role::Parameter | Role::Time | Role::Output | Role::State | Role::Local => {
                 return Err(AccessError::NotSettable(vr))
@@ -135,7 +142,6 @@ impl RigidModel {
         }
         self.values[vr as usize] = value;
         self.dirty = true;
-        self.lead = 0.0;
         Ok(())
     }
 
@@ -156,7 +162,7 @@ impl RigidModel {
         for v in &self.values {
             bytes.extend_from_slice(&v.to_le_bytes());
         }
-        bytes.extend_from_slice(&self.lead.to_le_bytes());
+        bytes.extend_from_slice(&self.inputs_time.to_le_bytes());
         bytes.push(u8::from(self.reachable));
         bytes.push(u8::from(self.dirty));
         bytes.extend(self.outside_stroke.map(u8::from));
@@ -178,10 +184,10 @@ impl RigidModel {
             return Err(format!("{} bytes, a state of this FMU has {}", bytes.len(), Self::SERIALIZED_SIZE));
         }
         let (floats, rest) = rest.split_at(8 * rigid::SIGNALS);
-        let (lead, flags) = rest.split_at(8);
-        let lead = f64::from_le_bytes(lead.try_into().expect("eight bytes"));
-        if !(lead >= 0.0 && lead.is_finite()) {
-            return Err(format!("the step lead is {lead}"));
+        let (inputs_time, flags) = rest.split_at(8);
+        let inputs_time = f64::from_le_bytes(inputs_time.try_into().expect("eight bytes"));
+        if !inputs_time.is_finite() {
+            return Err(format!("the inputs' time is {inputs_time}"));
         }
         let mut values = [0.0; rigid::SIGNALS];
         for (index, (v, chunk)) in values.iter_mut().zip(floats.chunks_exact(8)).enumerate() {
@@ -195,10 +201,10 @@ impl RigidModel {
             return Err(format!("a flag byte is {flag}, not 0 or 1"));
         }
         let outside_stroke = std::array::from_fn(|i| flags[2 + i] == 1);
-        Ok(RigidModel { values, reachable: flags[0] == 1, dirty: true, outside_stroke, lead })
+        Ok(RigidModel { values, reachable: flags[0] == 1, dirty: true, outside_stroke, inputs_time })
     }
 
     pub const MAGIC: &'static [u8] = b"psu6-fmu-state-5";
-    /// Magic, rig fingerprint, values, lead, flags (reachable, dirty, six outside-stroke).
+    /// Magic, rig fingerprint, values, inputs' time, flags (reachable, dirty, six outside-stroke).
     pub const SERIALIZED_SIZE: usize = 16 + 16 + 8 * rigid::SIGNALS + 8 + 2 + 6;
 }

@@ -1,0 +1,128 @@
+//! The elastic FMU's co-simulation, through the FMI 2 and FMI 3 C APIs, against a tight
+//! reference integration of the numeric Newton–Euler model (psu6-model, classic Runge–Kutta
+//! at 10 µs) with the same command: the inputs at each step's start, extrapolated over it.
+
+use std::ffi::{c_char, c_int, c_void, CString};
+
+use nalgebra::Vector6;
+use psu6_model::elastic::{self, Spring};
+use psu6_model::signals::elastic::TABLE;
+use psu6_model::signals::Key;
+use psu6_model::{motion, Motion, Rig, Wrench};
+
+const STEP: f64 = 1e-3;
+const STEPS: usize = 300;
+
+/// The paper's pitch case (10°, 1 Hz) under a constant load.
+fn pitch(t: f64) -> Motion {
+    motion::pure_pitch(10f64.to_radians(), 1.0, t)
+}
+
+fn load() -> Wrench {
+    Wrench { force: [40.0, 0.0, -60.0].into(), moment: [0.0, 12.0, 0.0].into() }
+}
+
+/// The command of the step that starts at `start`: that step's inputs, extrapolated.
+fn held(start: f64, t: f64) -> Motion {
+    let at = pitch((start / STEP + 1e-9).floor() * STEP);
+    let tau = t - (start / STEP + 1e-9).floor() * STEP;
+    Motion { q: at.q + tau * (at.qd + 0.5 * tau * at.qdd), qd: at.qd + tau * at.qdd, qdd: at.qdd }
+}
+
+/// F, N and the pose error at every communication point after the start.
+type Run = Vec<[Vector6<f64>; 3]>;
+
+/// The rig the library was generated for (PSU6_GEOMETRY at build time, default the wind tunnel).
+fn built_rig() -> Rig {
+    let rig = std::env::var_os("PSU6_GEOMETRY").map_or_else(Rig::wind_tunnel, |path| Rig::from_file(path).unwrap());
+    assert_eq!(psu6_model::fingerprint(&rig), psu6_equations::FINGERPRINT, "the library's rig");
+    rig
+}
+
+fn reference() -> Run {
+    let rig = built_rig();
+    let spring = Spring::of(&rig).unwrap();
+    let every = 100;
+    let samples = elastic::integrate(
+        &rig,
+        &rig.platform,
+        &spring,
+        held,
+        |_| load(),
+        (STEPS as f64 * STEP, STEP / every as f64, every),
+    )
+    .unwrap();
+    samples[1..].iter().map(|s| [s.response.forces, s.response.tensions, s.state.q - s.commanded.q]).collect()
+}
+
+unsafe extern "C" fn quiet2(_: *mut c_void, _: *const c_char, _: c_int, _: *const c_char, _: *const c_char) {}
+
+fn inputs_at(t: f64) -> (Vec<u32>, Vec<f64>) {
+    let motion = pitch(t);
+    let values = psu6_model::signals::rigid::inputs(&motion, &load());
+    (TABLE.range(Key::Pose).start as u32..TABLE.range(Key::Load).end as u32).zip(values).unzip()
+}
+
+fn outputs(read: impl Fn(Key) -> Vector6<f64>) -> [Vector6<f64>; 3] {
+    [read(Key::SliderForce), read(Key::StrutTension), read(Key::PoseError)]
+}
+
+/// The FMI 2 FMU at `tolerance` (None: its default).
+fn fmi2_run(tolerance: Option<f64>) -> Run {
+    use crate::fmi2::*;
+    let token = CString::new(crate::model::Which::Elastic.token()).unwrap();
+    let name = CString::new("elastic").unwrap();
+    type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
+    let logger = unsafe { std::mem::transmute::<Fixed, LoggerCallback>(quiet2) };
+    let callbacks = CallbackFunctions::with_logger(logger);
+    let c = unsafe { fmi2Instantiate(name.as_ptr(), 1, token.as_ptr(), std::ptr::null(), &callbacks, 0, 0) };
+    assert!(!c.is_null());
+    let set = |t: f64| {
+        let (refs, values) = inputs_at(t);
+        assert_eq!(unsafe { fmi2SetReal(c, refs.as_ptr(), refs.len(), values.as_ptr()) }, 0);
+    };
+    let read = |key: Key| {
+        let refs: Vec<u32> = TABLE.range(key).map(|i| i as u32).collect();
+        let mut values = [0.0; 6];
+        assert_eq!(unsafe { fmi2GetReal(c, refs.as_ptr(), 6, values.as_mut_ptr()) }, 0);
+        Vector6::from(values)
+    };
+    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), 0);
+    assert_eq!(fmi2EnterInitializationMode(c), 0);
+    if let Some(tolerance) = tolerance {
+        let vr = psu6_model::signals::elastic::INTEGRATOR_TOLERANCE as u32;
+        assert_eq!(unsafe { fmi2SetReal(c, &vr, 1, &tolerance) }, 0);
+    }
+    set(0.0);
+    assert_eq!(fmi2ExitInitializationMode(c), 0);
+    let mut run = Vec::with_capacity(STEPS);
+    for k in 0..STEPS {
+        assert_eq!(fmi2DoStep(c, k as f64 * STEP, STEP, 1), 0, "step {k}");
+        // The next inputs before reading: the reference's sample at t starts the next piece.
+        set((k + 1) as f64 * STEP);
+        run.push(outputs(read));
+    }
+    unsafe { fmi2FreeInstance(c) };
+    run
+}
+
+/// Worst |FMU − reference| over the run, relative to the largest |reference|, for F, N and the
+/// pose error.
+fn mismatch(fmu: &Run, reference: &Run) -> [f64; 3] {
+    std::array::from_fn(|k| {
+        let worst = fmu.iter().zip(reference).map(|(a, b)| (a[k] - b[k]).amax()).fold(0.0, f64::max);
+        worst / reference.iter().map(|b| b[k].amax()).fold(0.0, f64::max)
+    })
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "seconds in release, minutes in debug")]
+fn co_simulation_reproduces_a_tight_reference_integration() {
+    let reference = reference();
+    let [forces, tensions, pose] = mismatch(&fmi2_run(Some(1e-9)), &reference);
+    eprintln!("integrator_tolerance 1e-9: F {forces:.2e}, N {tensions:.2e}, pose error {pose:.2e} of their largest");
+    assert!(forces < 1e-6 && tensions < 1e-6 && pose < 1e-4);
+    let [forces, tensions, pose] = mismatch(&fmi2_run(None), &reference);
+    eprintln!("default integrator_tolerance: F {forces:.2e}, N {tensions:.2e}, pose error {pose:.2e} of their largest");
+    assert!(forces < 1e-4, "{forces:e}");
+}
