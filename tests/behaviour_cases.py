@@ -262,7 +262,8 @@ def poses_beyond_max_jacobian_condition_warn_like_singular_ones():
 def finite_inputs_that_overflow_the_outputs_warn():
     for fmu in (Fmi2(FMI2), Fmi3(FMI3)):
         c = fmu.initialized()
-        check_invalid_input(fmu, c, stepper(fmu, c), {"y_dot": 1e200}, "overflowed")
+        # A load: rates and accelerations this large extrapolate the pose out of reach first.
+        check_invalid_input(fmu, c, stepper(fmu, c), {"load_Mz": 1.7e308}, "overflowed")
 
 
 @case

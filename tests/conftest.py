@@ -33,9 +33,12 @@ def fmus():
     return {"fmi2": FMI2, "fmi3": FMI3}
 
 
-def reference_csv(path, settings=(), geometry=None):
-    """Runs the Rust numeric (Newton-Euler) reference and loads its CSV."""
+def reference_csv(path, settings=(), geometry=None, held=False):
+    """Runs the Rust numeric (Newton-Euler) reference and loads its CSV; `held`: each row for
+    the previous row's motion extrapolated over the step, what co-simulation reports."""
     command = ["cargo", "run", "--quiet", "--release", "--locked", "-p", "psu6-model", "--bin", "psu6-reference", "--", "--out", str(path)]
+    if held:
+        command.append("--held")
     if geometry is not None:
         command += ["--geometry", str(geometry)]
     for name, value in settings:
@@ -47,6 +50,11 @@ def reference_csv(path, settings=(), geometry=None):
 @pytest.fixture(scope="session")
 def reference(tmp_path_factory):
     return reference_csv(tmp_path_factory.mktemp("reference") / "pitch.csv")
+
+
+@pytest.fixture(scope="session")
+def held_reference(tmp_path_factory):
+    return reference_csv(tmp_path_factory.mktemp("reference") / "pitch_held.csv", held=True)
 
 
 def input_signal(reference):

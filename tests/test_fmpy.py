@@ -43,32 +43,35 @@ def simulate(fmus, version, fmi_type, reference, **options):
     )
 
 
-def aligned(result, reference, fmi_type):
-    """Rows of the reference each result row belongs to. fmpy applies the inputs at the start
-    of each communication step, so a co-simulation row at t_k holds the inputs of t_(k-1)."""
-    if fmi_type == "CoSimulation":
-        rows = np.concatenate([[0], np.arange(len(result) - 1)])
-    else:
-        rows = np.arange(len(result))
-    return reference[rows]
-
-
 def worst_relative_error(result, expected, names):
     got = np.array([result[n] for n in names])
     want = np.array([expected[n] for n in names])
     return np.max(np.abs(got - want)) / np.max(np.abs(want))
 
 
+def expected_rows(reference, held_reference, fmi_type):
+    """What each result row must equal. fmpy sets the inputs at the start of each communication
+    step; after a co-simulation step the outputs are those of that motion extrapolated to the
+    step's end (the --held reference). Model exchange reads them where they are set."""
+    return held_reference if fmi_type == "CoSimulation" else reference
+
+
 @pytest.mark.parametrize("version,fmi_type", MODES)
-def test_pitch_case_equals_the_numeric_reference(fmus, reference, version, fmi_type):
+def test_pitch_case_equals_the_numeric_reference(fmus, reference, held_reference, version, fmi_type):
     result = simulate(fmus, version, fmi_type, reference)
     assert len(result) == len(reference) == 2001
-    expected = aligned(result, reference, fmi_type)
+    expected = expected_rows(reference, held_reference, fmi_type)
     assert np.allclose(result["time"], reference["time"], rtol=0, atol=1e-9)
     assert result["reachable"].all()
     for group, names in OUTPUT_GROUPS.items():
         error = worst_relative_error(result, expected, names)
         assert error <= 1e-9, f"{version} {fmi_type} {group}: relative error {error:.3e}"
+    # At the time they are reported: positions but for the O(h³) of the extrapolation, the
+    # forces (acceleration held over the step) but for O(h).
+    bounds = {"L": 1e-8, "L_dot": 1e-4, "L_ddot": 1e-2, "F": 1e-2}
+    for group, names in OUTPUT_GROUPS.items():
+        error = worst_relative_error(result, reference, names)
+        assert error <= bounds[group], f"{version} {fmi_type} {group} at the same time: {error:.3e}"
     # The paper's symmetry: chains 1-3 mirror 4-6 under pure pitch.
     for i in range(1, 4):
         assert np.allclose(result[f"F{i}"], result[f"F{i + 3}"], rtol=1e-12, atol=1e-9)
@@ -79,10 +82,11 @@ SETTINGS = [("platform_mass", 31.5), ("platform_com_x", -0.02), ("platform_com_z
 
 @pytest.mark.parametrize("version,fmi_type", MODES)
 def test_platform_parameters_change_the_forces_as_the_reference_says(fmus, reference, tmp_path, version, fmi_type):
-    changed = reference_csv(tmp_path / "changed.csv", SETTINGS)
+    held = fmi_type == "CoSimulation"
+    changed = reference_csv(tmp_path / "changed.csv", SETTINGS, held=held)
+    default = reference_csv(tmp_path / "default.csv", held=held)
     result = simulate(fmus, version, fmi_type, reference, start_values=dict(SETTINGS))
-    expected = aligned(result, changed, fmi_type)
-    error = worst_relative_error(result, expected, OUTPUT_GROUPS["F"])
+    error = worst_relative_error(result, changed, OUTPUT_GROUPS["F"])
     assert error <= 1e-9, f"relative error {error:.3e}"
     # ... and the change is real: the default platform's forces differ.
-    assert worst_relative_error(result, aligned(result, reference, fmi_type), OUTPUT_GROUPS["F"]) > 1e-3
+    assert worst_relative_error(result, default, OUTPUT_GROUPS["F"]) > 1e-3

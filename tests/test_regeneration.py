@@ -9,7 +9,7 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from conftest import FMI2, ROOT, SKEW_FMI2, SKEW_FMI3, SKEW_GEOMETRY, reference_csv
-from test_fmpy import OUTPUT_GROUPS, aligned, simulate, worst_relative_error
+from test_fmpy import OUTPUT_GROUPS, simulate, worst_relative_error
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +34,8 @@ def test_regenerated_fmus_validate_and_have_their_own_token(skew_fmus):
 def test_regenerated_fmu_equals_that_rigs_numeric_reference(skew_fmus, tmp_path, version, fmi_type):
     reference = reference_csv(tmp_path / "skew.csv", geometry=SKEW_GEOMETRY)
     result = simulate(skew_fmus, version, fmi_type, reference)
-    expected = aligned(result, reference, fmi_type)
+    held = fmi_type == "CoSimulation"
+    expected = reference_csv(tmp_path / "skew_held.csv", geometry=SKEW_GEOMETRY, held=True) if held else reference
     for group, names in OUTPUT_GROUPS.items():
         error = worst_relative_error(result, expected, names)
         assert error <= 1e-9, f"{group}: relative error {error:.3e}"

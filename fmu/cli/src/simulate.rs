@@ -202,8 +202,9 @@ fn row_outputs() -> Vec<u32> {
         .collect()
 }
 
-/// Through the built FMI 2.0 FMU, co-simulation, with the `fmi` importer: inputs of sample k
-/// are held over the step from t_k, so the outputs read after it belong to sample k.
+/// Through the built FMI 2.0 FMU, co-simulation, with the `fmi` importer: the outputs of sample
+/// k are read once its inputs are set at t_k, before the step from t_k (after it they would be
+/// those of the motion extrapolated to t_k+1).
 #[cfg(feature = "importer")]
 pub fn run_fmu(fmu: &Path, samples: &Samples) -> Result<Vec<Row>, String> {
     use fmi::fmi2::import::Fmi2Import;
@@ -224,7 +225,6 @@ pub fn run_fmu(fmu: &Path, samples: &Samples) -> Result<Vec<Row>, String> {
         let step = samples.time.get(k + 1).map_or(STEP, |next| next - t);
         let at = |e: &dyn std::fmt::Display| format!("{}: t = {}: {e}", fmu.display(), psu6_model::display_time(*t));
         instance.set_real(&inputs, u).map_err(|e| at(&e))?;
-        instance.do_step(*t, step, true).map_err(|e| at(&e))?;
         instance.get_boolean(&[rigid::REACHABLE as u32], &mut reachable).map_err(|e| at(&e))?;
         if reachable[0] == 0 {
             return Err(at(
@@ -235,6 +235,7 @@ pub fn run_fmu(fmu: &Path, samples: &Samples) -> Result<Vec<Row>, String> {
         let mut groups = values.chunks_exact(6).map(|group| -> [f64; 6] { group.try_into().expect("six") });
         let mut next = || groups.next().expect("four groups of six");
         rows.push(Row { s: next(), s_dot: next(), s_ddot: next(), forces: next() });
+        instance.do_step(*t, step, true).map_err(|e| at(&e))?;
     }
     Ok(rows)
 }

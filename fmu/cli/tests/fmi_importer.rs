@@ -1,5 +1,6 @@
 //! The packaged FMUs through the `fmi` crate (an importer we do not write), stepped through the
-//! pitch case and checked against the numeric Newton–Euler model.
+//! pitch case and checked against the numeric Newton–Euler model at the time each output is
+//! reported.
 //!
 //! Needs the `importer` feature (libclang) and `target/fmu/wind_tunnel{,_fmi3}.fmu` (built by
 //! `bash tests/run.sh`, or `cargo run --release --bin psu6 -- fmu`); without them it skips.
@@ -13,7 +14,7 @@ use fmi::fmi2::instance::{CoSimulation as _, Common as _};
 use fmi::fmi3::import::Fmi3Import;
 use fmi::fmi3::{CoSimulation as _, Common as _, Fmi3Model as _, GetSet as _};
 use psu6_model::signals::{rigid::TABLE, Key};
-use psu6_model::{motion, Rig, Wrench};
+use psu6_model::{motion, Motion, Rig, Wrench};
 
 const STEP: f64 = 1e-3;
 const STEPS: usize = 400;
@@ -25,7 +26,7 @@ fn refs(keys: &[Key]) -> Vec<u32> {
 
 /// Pose, rates, accelerations at time t.
 fn pitch_inputs(t: f64) -> (Vec<u32>, Vec<f64>) {
-    let m = motion::pure_pitch(10f64.to_radians(), 1.0, t);
+    let m = pitch(t);
     let values = m.q.iter().chain(m.qd.iter()).chain(m.qdd.iter()).copied().collect();
     (refs(&[Key::Pose, Key::PoseRate, Key::PoseAcceleration]), values)
 }
@@ -34,19 +35,34 @@ fn output_refs() -> Vec<u32> {
     refs(&[Key::SliderPosition, Key::SliderForce])
 }
 
-/// Reference L1..L6 and F1..F6 for the inputs of time t.
-fn reference(rig: &Rig, t: f64) -> Vec<f64> {
-    let m = motion::pure_pitch(10f64.to_radians(), 1.0, t);
-    let kin = rig.kinematics(&m).unwrap();
+fn pitch(t: f64) -> Motion {
+    motion::pure_pitch(10f64.to_radians(), 1.0, t)
+}
+
+/// Reference L1..L6 and F1..F6 of a motion.
+fn reference(rig: &Rig, m: &Motion) -> Vec<f64> {
+    let kin = rig.kinematics(m).unwrap();
     let forces = rig.inverse_dynamics(&rig.platform, &kin, &Wrench::default()).unwrap();
     kin.slider_positions().iter().chain(forces.iter()).copied().collect()
 }
 
-fn assert_close(got: &[f64], want: &[f64], t: f64) {
+fn assert_close(got: &[f64], want: &[f64], t: f64, tolerance: f64) {
     let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     for (g, w) in got.iter().zip(want) {
-        assert!((g - w).abs() <= 1e-9 * scale, "t = {t}: {g} vs {w}");
+        assert!((g - w).abs() <= tolerance * scale, "t = {t}: {g} vs {w}");
     }
+}
+
+/// After the step from t the outputs are those of the inputs' motion extrapolated to t + h
+/// (exactly). That is the motion at t + h but for O(h³) in the pose, so the slider positions
+/// agree with those at t + h to that order; the forces, whose acceleration is held, to O(h).
+fn assert_after_step(rig: &Rig, got: &[f64], t: f64) {
+    let m = pitch(t);
+    let ahead = Motion { q: m.q + STEP * (m.qd + 0.5 * STEP * m.qdd), qd: m.qd + STEP * m.qdd, qdd: m.qdd };
+    assert_close(got, &reference(rig, &ahead), t, 1e-9);
+    let at_end = reference(rig, &pitch(t + STEP));
+    assert_close(&got[..6], &at_end[..6], t, 1e-8);
+    assert_close(&got[6..], &at_end[6..], t, 1e-2);
 }
 
 #[test]
@@ -66,7 +82,7 @@ fn fmi2_co_simulation_through_the_fmi_crate() {
         instance.set_real(&refs, &inputs).unwrap();
         instance.do_step(t, STEP, true).unwrap();
         instance.get_real(&outputs, &mut values).unwrap();
-        assert_close(&values, &reference(&rig, t), t);
+        assert_after_step(&rig, &values, t);
     }
 }
 
@@ -88,6 +104,6 @@ fn fmi3_co_simulation_through_the_fmi_crate() {
         instance.do_step(t, STEP, true, &mut event, &mut terminate, &mut early, &mut last).unwrap();
         assert!((last - (t + STEP)).abs() < 1e-12 && !event && !terminate && !early);
         instance.get_float64(&outputs, &mut values).unwrap();
-        assert_close(&values, &reference(&rig, t), t);
+        assert_after_step(&rig, &values, t);
     }
 }

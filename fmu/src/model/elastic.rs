@@ -9,7 +9,7 @@ use psu6_model::signals::elastic::{self, TABLE};
 use psu6_model::signals::{Key, Kind, Role};
 
 use super::integrator::{self, Stop};
-use super::{check_platform, describe, extrapolated, track_stroke, AccessError, Settable};
+use super::{check_inputs, check_platform, describe, extrapolated, track_stroke, AccessError, Settable};
 
 /// The outputs written at each evaluation, in table order.
 const OUTPUTS: [Key; 5] =
@@ -197,6 +197,7 @@ impl ElasticModel {
         }
         self.dirty = false;
         self.reachable = false;
+        check_inputs(&TABLE, &self.values)?;
         let command = self.command();
         let sliders = command.sliders()?;
         if !self.started {

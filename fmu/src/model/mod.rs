@@ -256,6 +256,17 @@ fn extrapolated(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6], lead: f64) ->
     )
 }
 
+/// The first non-finite input named, before the motion is extrapolated (which would spread a
+/// NaN rate into the pose and name the pose).
+fn check_inputs(table: &Table, values: &[f64]) -> Result<(), String> {
+    use signals::Key;
+    let groups = [Key::Pose, Key::PoseRate, Key::PoseAcceleration, Key::Load].map(|key| (key, &values[table.range(key)]));
+    match table.first_non_finite(&groups) {
+        Some((name, _)) => Err(format!("input {name} is not finite")),
+        None => Ok(()),
+    }
+}
+
 /// Updates which sliders are outside their stroke; a notice for those that just left it.
 fn track_stroke(outside_stroke: &mut [bool; 6], time: f64, s: &[f64; 6]) -> Option<String> {
     let mut notice: Option<String> = None;

@@ -2,7 +2,7 @@
 //! generated Lagrange code. Values are addressed by their index in the rigid model's signal
 //! table (which the FMUs use as value references).
 
-use super::{check_platform, describe, extrapolated, track_stroke, AccessError, Settable};
+use super::{check_inputs, check_platform, describe, extrapolated, track_stroke, AccessError, Settable};
 use nalgebra::Matrix6;
 use psu6_equations::Solution;
 use psu6_model::signals::rigid::{self, TABLE};
@@ -82,6 +82,7 @@ impl RigidModel {
         }
         self.dirty = false;
         self.reachable = false;
+        check_inputs(&TABLE, &self.values)?;
         let [q, q_dot, q_ddot, load] =
             [Key::Pose, Key::PoseRate, Key::PoseAcceleration, Key::Load].map(|key| TABLE.read(&self.values, key));
         let (q, q_dot) = extrapolated(&q, &q_dot, &q_ddot, self.time() - self.inputs_time);

@@ -1,26 +1,29 @@
 //! Writes the numeric (Newton–Euler) reference of the pure-pitch case as CSV, for the FMU tests:
 //!
-//! `psu6-reference [--geometry FILE] [--out FILE] [--set platform_mass=30 ...]`
+//! `psu6-reference [--geometry FILE] [--out FILE] [--set platform_mass=30 ...] [--held]`
 //!
 //! Columns: time, the 18 pose inputs, L1..L6, L1_dot.., L1_ddot.., F1..F6; 10° at 1 Hz over
-//! 2 s every 1 ms, no load. Values are printed exactly (shortest round-trip form).
+//! 2 s every 1 ms, no load. Values are printed exactly (shortest round-trip form). With
+//! `--held`, each row after the first is for the previous row's motion extrapolated over the
+//! 1 ms (pose q + q̇·h + ½·q̈·h², rate q̇ + q̈·h): what a co-simulation FMU reports after a step.
 
 use std::io::Write;
 use std::process::ExitCode;
 
 use psu6_model::geometry::DEFAULT_GEOMETRY_PATH;
 use psu6_model::signals::{rigid, Key};
-use psu6_model::{motion, PlatformInertia, Rig, Wrench};
+use psu6_model::{motion, Motion, PlatformInertia, Rig, Wrench};
 
 fn run() -> Result<(), String> {
     let mut args = std::env::args().skip(1);
-    let (mut geometry, mut out, mut settings) = (DEFAULT_GEOMETRY_PATH.to_string(), None, Vec::new());
+    let (mut geometry, mut out, mut settings, mut held) = (DEFAULT_GEOMETRY_PATH.to_string(), None, Vec::new(), false);
     while let Some(arg) = args.next() {
         let mut value = || args.next().ok_or_else(|| format!("{arg} needs a value"));
         match arg.as_str() {
             "--geometry" => geometry = value()?,
             "--out" => out = Some(value()?),
             "--set" => settings.push(value()?),
+            "--held" => held = true,
             other => return Err(format!("unknown argument {other:?}")),
         }
     }
@@ -41,8 +44,15 @@ fn run() -> Result<(), String> {
     let mut text = rigid::csv_columns().join(",");
     text.push('\n');
     for k in 0..=2000 {
-        let t = k as f64 * 1e-3;
-        let m = motion::pure_pitch(10f64.to_radians(), 1.0, t);
+        let (t, h) = (k as f64 * 1e-3, 1e-3);
+        let pitch = |t: f64| motion::pure_pitch(10f64.to_radians(), 1.0, t);
+        let m = match (held, k) {
+            (true, 1..) => {
+                let p = pitch(t - h);
+                Motion { q: p.q + h * (p.qd + 0.5 * h * p.qdd), qd: p.qd + h * p.qdd, qdd: p.qdd }
+            }
+            _ => pitch(t),
+        };
         let kin = rig.kinematics(&m).map_err(|e| format!("t = {t} s: {e}"))?;
         let forces =
             rig.inverse_dynamics(&platform, &kin, &Wrench::default()).map_err(|e| format!("t = {t} s: {e}"))?;
