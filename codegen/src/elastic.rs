@@ -11,16 +11,20 @@
 //! - slider `½m_s·σ̇²` (it matters only for the slider force);
 //! - gravity on both, the spring `½k(l − l0)²`, and Rayleigh's `D = ½c·l̇²`.
 //!
-//! The residual `R(q̈) = E_q[L] + ∂D/∂q̇ − Q_load` is linear in q̈: `M = ∂R/∂q̈` and
-//! `M·q̈ = −R(0)`. The slider forces `F_i = E_σi[L] + ∂D/∂σ̇_i` read q̈ and are computed after
-//! the solve.
+//! The residual `R(q̈) = E_q[L] + ∂D/∂q̇ − Q_load` is linear in q̈, `M·q̈ = −R(0)` with M the
+//! kinetic energy's Hessian in q̇. That Hessian is assembled as L is: each point's 3×3 Hessian in
+//! its own rate, `A_p = ∂²K_p/∂ṗ²`, pulled back as `B_pᵀ·A_p·B_p` with `B_p = [1 | e_k × r]`,
+//! plus the rotational energy's Hessian in θ̇; far fewer operations than differentiating R.
+//! The slider forces `F_i = E_σi[L] + ∂D/∂σ̇_i` read q̈ and are computed after the solve.
 
 use psu6_model::signals::{elastic::TABLE, rigid, Key};
 use psu6_model::Rig;
 
 use crate::calculus::{self, Derivative, Substitution};
 use crate::expr::{Expr, Graph};
-use crate::lagrange::{euler_lagrange, generalized_load, rotation_equations, symbols, Placement, PointSpace};
+use crate::lagrange::{
+    euler_lagrange, generalized_load, rotation_equations, rotational_kinetic, symbols, Placement, PointSpace,
+};
 use crate::vector::{self, Vec3};
 
 /// The symbols the generated elastic code reads.
@@ -78,7 +82,7 @@ impl ElasticInputs {
 pub struct ElasticEquations {
     pub graph: Graph,
     pub inputs: ElasticInputs,
-    /// `M[j][k] = ∂R_j/∂q̈_k`, for j ≤ k (the lower triangle mirrors it).
+    /// `M[j][k] = ∂²K/∂q̇_j∂q̇_k`, for j ≤ k (the lower triangle mirrors it).
     pub mass_matrix: [[Expr; 6]; 6],
     /// `−R(q̈ = 0)`: M·q̈ equals it.
     pub generalized_force: [Expr; 6],
@@ -104,6 +108,8 @@ impl ElasticEquations {
 
 /// One chain's results in U coordinates, σ the slider position.
 struct ChainLocal {
+    /// `∂²K_i/∂U̇²`, rows and columns in U.
+    joint_mass: [[Expr; 3]; 3],
     length_squared: Expr,
     n: Vec3,
     tension: Expr,
@@ -163,6 +169,7 @@ fn chain_local(
     let cross_term = g.mul(sigma_dot, d_n_dot);
     let kinetic_terms = [g.mul(a, sigma_dot2), g.mul(b, cross_term), g.mul(c, n_dot2)];
     let kinetic = g.sum(kinetic_terms);
+    let joint_mass = hessian(g, kinetic, &space.p_dot);
     // P = −(m_s + m_t)(g·d)·σ − m_t·f·l0·(g·n) + ½k(l − l0)², constants dropped.
     let gravity = rig.gravity;
     let rail_weight = g.constant(-(m_s + m_t) * gravity.dot(&chain.rail_direction));
@@ -194,7 +201,40 @@ fn chain_local(
     let spring_force = g.mul(stiffness, stretch);
     let damper_force = g.mul(damping, length_rate);
     let tension = g.add(spring_force, damper_force);
-    ChainLocal { length_squared, n, tension, joint_force, slider_force }
+    ChainLocal { joint_mass, length_squared, n, tension, joint_force, slider_force }
+}
+
+/// ∂²K/∂v_a∂v_b of a kinetic energy quadratic in the rates `v`: two reverse sweeps.
+fn hessian<const N: usize>(g: &mut Graph, kinetic: Expr, rates: &[Expr; N]) -> [[Expr; N]; N] {
+    let gradient = calculus::gradient(g, kinetic, rates);
+    let rows: Vec<Vec<Expr>> = gradient.iter().map(|&e| calculus::gradient(g, e, rates)).collect();
+    std::array::from_fn(|a| std::array::from_fn(|b| rows[a.min(b)][a.max(b)]))
+}
+
+/// Adds `B_pᵀ·A·B_p` to the upper triangle of `mass`, for a point at `offset` from O0 whose
+/// rate is `ṗ = B_p·q̇`, `B_p = [1 | e_k × r]`.
+fn add_point_mass(g: &mut Graph, mass: &mut [[Expr; 6]; 6], a: &[[Expr; 3]; 3], offset: &Vec3, euler_axes: &[Vec3; 3]) {
+    let columns: [Vec3; 3] = std::array::from_fn(|k| vector::cross(g, &euler_axes[k], offset));
+    let a_columns: [Vec3; 3] = std::array::from_fn(|k| {
+        std::array::from_fn(|row| {
+            let terms: Vec<Expr> = (0..3).map(|b| g.mul(a[row][b], columns[k][b])).collect();
+            g.sum(terms)
+        })
+    });
+    for i in 0..3 {
+        for j in i..3 {
+            mass[i][j] = g.add(mass[i][j], a[i][j]);
+        }
+        for k in 0..3 {
+            mass[i][3 + k] = g.add(mass[i][3 + k], a_columns[k][i]);
+        }
+    }
+    for j in 0..3 {
+        for k in j..3 {
+            let product = vector::dot(g, &columns[j], &a_columns[k]);
+            mass[3 + j][3 + k] = g.add(mass[3 + j][3 + k], product);
+        }
+    }
 }
 
 /// Builds the elastic equations of `rig`, every geometric number folded in; the platform's
@@ -209,8 +249,17 @@ pub fn derive_elastic(rig: &Rig) -> ElasticEquations {
     let Placement { o0, axes, euler_axes, motion } = Placement::new(&mut g, rig, (&q, &q_dot, &q_ddot), &mut d_dt_q);
     let gravity = vector::constant(&mut g, &rig.gravity);
     let mut residual = rotation_equations(&mut g, (&q, &q_dot, &inputs.platform), &axes, &mut d_dt_q);
-
     let zero = g.zero();
+    let mut mass_matrix = [[zero; 6]; 6];
+    let rotational = rotational_kinetic(&mut g, &q_dot, &inputs.platform, &axes);
+    let angle_rates = [q_dot[3], q_dot[4], q_dot[5]];
+    let rotational_mass = hessian(&mut g, rotational, &angle_rates);
+    for j in 0..3 {
+        for k in j..3 {
+            mass_matrix[3 + j][3 + k] = rotational_mass[j][k];
+        }
+    }
+
     let (mut point_forces, mut point_moments) = ([zero; 3], [zero; 3]);
     let space = PointSpace::new(&mut g);
     let [mass, cx, cy, cz, ..] = inputs.platform;
@@ -218,6 +267,8 @@ pub fn derive_elastic(rig: &Rig) -> ElasticEquations {
     let com_force = space.com_force(&mut g, mass, &gravity);
     let mut at_com = space.at(&g, &com);
     let com_force = com_force.map(|e| at_com.apply(&mut g, e));
+    let com_mass = std::array::from_fn(|a| std::array::from_fn(|b| if a == b { mass } else { zero }));
+    add_point_mass(&mut g, &mut mass_matrix, &com_mass, &com.offset, &euler_axes);
     let com_moment = vector::cross(&mut g, &com.offset, &com_force);
     point_forces = vector::add(&mut g, &point_forces, &com_force);
     point_moments = vector::add(&mut g, &point_moments, &com_moment);
@@ -235,6 +286,8 @@ pub fn derive_elastic(rig: &Rig) -> ElasticEquations {
         let slider_pairs = [(sigma, inputs.s[k]), (sigma_dot, inputs.s_dot[k]), (sigma_ddot, inputs.s_ddot[k])];
         let mut bind = Substitution::new(&g, space.pairs(&point).chain(slider_pairs));
         let joint_force = local.joint_force.map(|e| bind.apply(&mut g, e));
+        let joint_mass = local.joint_mass.map(|row| row.map(|e| bind.apply(&mut g, e)));
+        add_point_mass(&mut g, &mut mass_matrix, &joint_mass, &point.offset, &euler_axes);
         let n = local.n.map(|e| bind.apply(&mut g, e));
         forces[k] = bind.apply(&mut g, local.slider_force);
         tensions[k] = bind.apply(&mut g, local.tension);
@@ -255,13 +308,6 @@ pub fn derive_elastic(rig: &Rig) -> ElasticEquations {
     let load = generalized_load(&mut g, (&q_dot, &inputs.load), &motion, &axes);
     let residual: [Expr; 6] = std::array::from_fn(|k| g.sub(residual[k], load[k]));
 
-    let mut mass_matrix = [[zero; 6]; 6];
-    for k in 0..6 {
-        let mut partial = Derivative::partial(&mut g, q_ddot[k]);
-        for j in 0..=k {
-            mass_matrix[j][k] = partial.apply(&mut g, residual[j]);
-        }
-    }
     let mut at_rest = Substitution::new(&g, q_ddot.map(|e| (e, zero)));
     let generalized_force = residual.map(|r| {
         let r0 = at_rest.apply(&mut g, r);

@@ -329,6 +329,12 @@ pub(crate) fn rotation_equations(
     axes: &[Mat3],
     d_dt: &mut Derivative,
 ) -> [Expr; 6] {
+    let kinetic = rotational_kinetic(g, qd, platform, axes);
+    euler_lagrange(g, kinetic, q, qd, d_dt)
+}
+
+/// The platform's rotational energy about its CoM, ½ω_bᵀ·I·ω_b (I in platform axes).
+pub(crate) fn rotational_kinetic(g: &mut Graph, qd: &[Expr; 6], platform: &[Expr; 10], axes: &[Mat3]) -> Expr {
     let [_, _, _, _, ixx, iyy, izz, ixy, ixz, iyz] = *platform;
     let inertia = [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]];
     let omega_body = body_omega(g, axes, [qd[3], qd[4], qd[5]]);
@@ -342,8 +348,7 @@ pub(crate) fn rotation_equations(
             terms.push(g.mul(weight, rates));
         }
     }
-    let kinetic = g.sum(terms);
-    euler_lagrange(g, kinetic, q, qd, d_dt)
+    g.sum(terms)
 }
 
 /// The generalized load: the q̇-gradient of the load's power (R·f)·ẋ + m·ω_b.

@@ -81,6 +81,36 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations) -> TokenStream {
             }
         },
     );
+    let mut acceleration_roots: Vec<Expr> =
+        (0..6).flat_map(|j| (j..6).map(move |k| (j, k))).map(|(j, k)| eq.mass_matrix[j][k]).collect();
+    acceleration_roots.extend(eq.generalized_force);
+    let acceleration = emitter.function(
+        &FunctionSpec {
+            signature: quote!(fn elastic_acceleration(
+                q: &[f64; 6],
+                q_dot: &[f64; 6],
+                sliders: &SliderMotion,
+                load: &[f64; 6],
+                platform: &[f64; 10],
+                spring: &[f64; 2],
+            ) -> Result<[f64; 6], PoseError>),
+            doc: " The actual acceleration q̈ alone, as `elastic_evaluate` computes it (for integrators: neither the slider forces nor the tensions).",
+            roots: acceleration_roots,
+        },
+        |body| {
+            let rows: Vec<TokenStream> = (0..6)
+                .map(|j| {
+                    let row: Vec<Expr> = (0..6).map(|k| eq.mass_matrix[j.min(k)][j.max(k)]).collect();
+                    body.array(&row)
+                })
+                .collect();
+            let rhs = body.array(&eq.generalized_force);
+            quote! {
+                let mass_matrix = [#(#rows),*];
+                solve_symmetric(&mass_matrix, &#rhs).ok_or(PoseError::SingularMassMatrix)
+            }
+        },
+    );
     let gradients: Vec<Expr> = eq.length_gradients.iter().flatten().copied().collect();
     let gradients_fn = emitter.function(
         &FunctionSpec {
@@ -95,6 +125,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations) -> TokenStream {
     );
     quote! {
         #evaluate
+        #acceleration
         #gradients_fn
     }
 }

@@ -273,10 +273,13 @@ impl ElasticModel {
             let sliders = command.sliders()?;
             let deviation: [f64; 6] = y[..6].try_into().expect("six");
             let rate: [f64; 6] = y[6..].try_into().expect("six");
-            let solution = self.solve(&add(&command.q, &deviation), &add(&command.q_dot, &rate), &sliders)?;
+            let (load, platform, spring) = self.parameters();
+            let (q, q_dot) = (add(&command.q, &deviation), add(&command.q_dot, &rate));
+            let q_ddot = psu6_equations::elastic_acceleration(&q, &q_dot, &sliders, &load, &platform, &spring)
+                .map_err(|e| format!("the elastic model: {}", describe(&e)))?;
             let mut dy = [0.0; 12];
             dy[..6].copy_from_slice(&rate);
-            dy[6..].copy_from_slice(&sub(&solution.q_ddot, &command.q_ddot));
+            dy[6..].copy_from_slice(&sub(&q_ddot, &command.q_ddot));
             Ok(dy)
         };
         let mut step_size = if self.step_size > 0.0 { self.step_size } else { span };

@@ -39,18 +39,17 @@ pub fn integrate<const N: usize, E>(
 ) -> Result<usize, Stop<E>> {
     let span = t1 - t0;
     let mut t = t0;
-    let mut step = if *h > 0.0 && h.is_finite() { h.min(span) } else { span };
+    // The step the error control asks for; a step is shorter only where the span ends.
+    let mut proposal = if *h > 0.0 && h.is_finite() { *h } else { span };
     let mut k = [[0.0; N]; 7];
     k[0] = f(t, y).map_err(|error| Stop::Derivative { t, error })?;
     let mut steps = 0;
     while t < t1 {
         if steps == MAX_STEPS {
-            return Err(Stop::StepSize { t, h: step });
+            return Err(Stop::StepSize { t, h: proposal });
         }
-        let last = t + step >= t1 || t1 - (t + step) < 1e-12 * span;
-        if last {
-            step = t1 - t;
-        }
+        let last = t + proposal >= t1 || t1 - (t + proposal) < 1e-12 * span;
+        let step = if last { t1 - t } else { proposal };
         let mut stage = [0.0; N];
         for s in 0..6 {
             for (i, value) in stage.iter_mut().enumerate() {
@@ -78,18 +77,17 @@ pub fn integrate<const N: usize, E>(
             *y = stage;
             k[0] = k[6];
             steps += 1;
-            if !last {
-                step *= factor;
-            }
+            // A step cut short by the span's end says nothing against the proposal.
+            proposal = if last { proposal.max(step * factor) } else { step * factor };
         } else {
-            step *= factor.min(1.0);
-            let resolvable = step > 1e-14 * t.abs().max(span);
+            proposal = step * factor.min(1.0);
+            let resolvable = proposal > 1e-14 * t.abs().max(span);
             if !resolvable {
-                return Err(Stop::StepSize { t, h: step });
+                return Err(Stop::StepSize { t, h: proposal });
             }
         }
     }
-    *h = step;
+    *h = proposal;
     Ok(steps)
 }
 

@@ -260,7 +260,8 @@ fn extrapolated(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6], lead: f64) ->
 /// NaN rate into the pose and name the pose).
 fn check_inputs(table: &Table, values: &[f64]) -> Result<(), String> {
     use signals::Key;
-    let groups = [Key::Pose, Key::PoseRate, Key::PoseAcceleration, Key::Load].map(|key| (key, &values[table.range(key)]));
+    let groups =
+        [Key::Pose, Key::PoseRate, Key::PoseAcceleration, Key::Load].map(|key| (key, &values[table.range(key)]));
     match table.first_non_finite(&groups) {
         Some((name, _)) => Err(format!("input {name} is not finite")),
         None => Ok(()),
