@@ -132,6 +132,73 @@ pub fn report(rig: &Rig, samples: &Samples, motion_name: &str) -> Result<Report,
         )
         .unwrap();
     }
+    if rig.strut.elasticity.is_some() {
+        elastic_report(&mut out, rig, samples, motion_name)?;
+    }
     let outside_stroke = stroke_excursions(rig, samples.time.iter().copied().zip(&positions));
     Ok(Report { text: out, outside_stroke })
+}
+
+/// The elastic struts: natural frequencies at home and over the motion, the peak pose error
+/// and the peak force ripple (elastic − rigid), from the elastic FMUs' own core.
+fn elastic_report(out: &mut String, rig: &Rig, samples: &Samples, motion_name: &str) -> Result<(), String> {
+    use psu6_model::elastic::{Spring, State};
+    let spring = Spring::of(rig).expect("the rig has elastic struts");
+    let at_rest = Motion::default();
+    let q = rig.quasi_static_pose(&rig.platform, &spring, &at_rest, &Wrench::default()).map_err(|e| e.to_string())?;
+    let sliders = rig.slider_command(&at_rest).map_err(|e| e.to_string())?;
+    let home = rig
+        .natural_frequencies(&rig.platform, &spring, &State { q, q_dot: Vector6::zeros() }, &sliders)
+        .map_err(|e| e.to_string())?;
+    writeln!(out, "elastic struts: k = E·A/l0 = {:.4e} N/m, c = {} N·s/m", spring.stiffness, spring.damping).unwrap();
+    let list = |f: &[f64; 6]| f.iter().map(|v| format!("{v:.2}")).collect::<Vec<_>>().join(", ");
+    writeln!(out, "  natural frequencies at home (Hz): {}", list(&home)).unwrap();
+    writeln!(
+        out,
+        "  static deflection at home: {:.3} µm, {:.3} µrad",
+        q.fixed_rows::<3>(0).amax() * 1e6,
+        q.fixed_rows::<3>(3).amax() * 1e6
+    )
+    .unwrap();
+    let rows = crate::simulate::run_elastic(samples).map_err(|e| format!("{motion_name}: {e}"))?;
+    let time = &samples.time;
+    let lowest = rows.iter().zip(time).map(|(r, t)| (r.frequencies[0], *t)).fold((f64::INFINITY, 0.0), |a, b| {
+        if b.0 < a.0 {
+            b
+        } else {
+            a
+        }
+    });
+    writeln!(out, "  over the {motion_name} motion (the elastic FMU's integrator, default tolerance):").unwrap();
+    writeln!(out, "    lowest natural frequency: {:.2} Hz (t = {})", lowest.0, psu6_model::display_time(lowest.1))
+        .unwrap();
+    let peak = |range: std::ops::Range<usize>| {
+        rows.iter()
+            .zip(time)
+            .flat_map(|(r, t)| range.clone().map(move |k| (r.pose_error[k].abs(), k, *t)))
+            .fold((0.0, 0, 0.0), |a, b| if b.0 > a.0 { b } else { a })
+    };
+    let axes = ["x", "y", "z", "roll", "pitch", "yaw"];
+    let (translation, rotation) = (peak(0..3), peak(3..6));
+    writeln!(
+        out,
+        "    peak pose error: {:.3} µm ({}, t = {}), {:.3} µrad ({}, t = {})",
+        translation.0 * 1e6,
+        axes[translation.1],
+        psu6_model::display_time(translation.2),
+        rotation.0 * 1e6,
+        axes[rotation.1],
+        psu6_model::display_time(rotation.2)
+    )
+    .unwrap();
+    writeln!(out, "    slider  peak |F − F_rigid| (N)  at t").unwrap();
+    for i in 0..6 {
+        let (ripple, t) = rows
+            .iter()
+            .zip(time)
+            .map(|(r, t)| ((r.forces[i] - r.rigid.forces[i]).abs(), *t))
+            .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+        writeln!(out, "    {:>6}  {ripple:>22.4}  {}", i + 1, psu6_model::display_time(t)).unwrap();
+    }
+    Ok(())
 }

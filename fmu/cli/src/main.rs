@@ -15,6 +15,7 @@ const EXAMPLES: &str = "Examples:
   psu6 simulate                              the paper's pitch case: CSV and plots in target/simulate
   psu6 simulate --motion sine6 --amplitude 5 all six axes, ±5° and ±10 mm
   psu6 simulate --motion recorded.csv        a recorded motion (columns: time and FMU inputs)
+  psu6 simulate --model elastic              elastic struts: force ripple, pose error, frequencies
   psu6 check --geometry my_rig.toml          mobility, home forces and the motion's extremes";
 
 #[derive(Parser)]
@@ -51,6 +52,15 @@ struct MotionArgs {
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+enum ModelChoice {
+    /// Rigid struts: the slider forces of the paper's rigid-body dynamics.
+    Rigid,
+    /// Elastic struts (the geometry's youngs_modulus and section_area): forces with their
+    /// ripple, pose error, strut tensions and natural frequencies.
+    Elastic,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
 enum Via {
     Native,
     Fmu,
@@ -76,7 +86,10 @@ enum Command {
         geometry: Option<PathBuf>,
         #[command(flatten)]
         motion: MotionArgs,
-        /// Through the generated code natively, or through the built FMU (`psu6 fmu` first).
+        /// Which model: rigid struts, or elastic ones.
+        #[arg(long, value_enum, default_value = "rigid")]
+        model: ModelChoice,
+        /// Through the generated code natively, or through the built FMU (`psu6 fmu` first; rigid model).
         #[arg(long, value_enum, default_value = "native")]
         via: Via,
         /// The FMU for `--via fmu` [default: the workspace's target/fmu/<name>.fmu].
@@ -158,6 +171,7 @@ fn simulate_in_own_build(workspace: Option<&Path>, rig: &Rig, geometry: &Path) -
 struct SimulateArgs<'a> {
     geometry: Option<&'a Path>,
     motion: &'a MotionArgs,
+    model: ModelChoice,
     via: Via,
     fmu: Option<&'a Path>,
     out: &'a Path,
@@ -166,6 +180,9 @@ struct SimulateArgs<'a> {
 fn simulate(workspace: Option<&Path>, args: SimulateArgs) -> Result<ExitCode, String> {
     let rig = load(args.geometry)?;
     let (name, samples) = args.motion.samples()?;
+    if args.model == ModelChoice::Elastic {
+        return simulate_elastic(workspace, &args, &rig, &name, &samples);
+    }
     let rows = match args.via {
         Via::Native => match args.geometry {
             Some(geometry) if psu6_model::fingerprint(&rig) != psu6_equations::FINGERPRINT => {
@@ -189,11 +206,7 @@ fn simulate(workspace: Option<&Path>, args: SimulateArgs) -> Result<ExitCode, St
     };
     let out = args.out;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let stem = format!(
-        "{}_{}",
-        rig.name,
-        Path::new(&name).file_stem().map_or(name.clone(), |s| s.to_string_lossy().into_owned())
-    );
+    let stem = stem(&rig, &name);
     let csv = out.join(format!("{stem}.csv"));
     std::fs::write(&csv, simulate::csv(&samples, &rows)).map_err(|e| format!("{}: {e}", csv.display()))?;
     let displacement = out.join(format!("{stem}_displacement.png"));
@@ -220,6 +233,85 @@ fn simulate(workspace: Option<&Path>, args: SimulateArgs) -> Result<ExitCode, St
     stroke_verdict(&outside)
 }
 
+/// The file stem of a run: rig and motion.
+fn stem(rig: &Rig, motion_name: &str) -> String {
+    let motion =
+        Path::new(motion_name).file_stem().map_or(motion_name.to_string(), |s| s.to_string_lossy().into_owned());
+    format!("{}_{motion}", rig.name)
+}
+
+/// `simulate --model elastic`: the CSV, the elastic forces beside the rigid ones, and the pose error.
+fn simulate_elastic(
+    workspace: Option<&Path>,
+    args: &SimulateArgs,
+    rig: &Rig,
+    name: &str,
+    samples: &Samples,
+) -> Result<ExitCode, String> {
+    if rig.strut.elasticity.is_none() {
+        return Err(format!(
+            "rig `{}` has rigid struts: give [strut] youngs_modulus and section_area in its geometry file for --model elastic",
+            rig.name
+        ));
+    }
+    if args.via == Via::Fmu {
+        return Err("--model elastic runs natively (the same core as the elastic FMU); drop --via fmu".into());
+    }
+    if let Some(geometry) = args.geometry {
+        if psu6_model::fingerprint(rig) != psu6_equations::FINGERPRINT {
+            return simulate_in_own_build(workspace, rig, geometry);
+        }
+    }
+    let rows = simulate::run_elastic(samples)?;
+    let out = args.out;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let stem = format!("{}_elastic", stem(rig, name));
+    let csv = out.join(format!("{stem}.csv"));
+    std::fs::write(&csv, simulate::elastic_csv(samples, &rows)).map_err(|e| format!("{}: {e}", csv.display()))?;
+    let title = format!("rig {}, {name} motion", rig.name);
+    use psu6::plot::{panels, slider_series, Panel};
+    let force = out.join(format!("{stem}_force.png"));
+    let rigid_panel = Panel {
+        title: "rigid struts".into(),
+        y_label: "F (N)".into(),
+        series: slider_series("F", &rows, |r| r.rigid.forces),
+    };
+    let elastic_panel = Panel {
+        title: "elastic struts".into(),
+        y_label: "F (N)".into(),
+        series: slider_series("F", &rows, |r| r.forces),
+    };
+    panels(
+        &force,
+        Some(&format!("Slider driving force, {title}")),
+        &samples.time,
+        &[rigid_panel, elastic_panel],
+        true,
+    )?;
+    let pose = out.join(format!("{stem}_pose_error.png"));
+    let axes = ["x", "y", "z", "roll", "pitch", "yaw"];
+    let series = |range: std::ops::Range<usize>, scale: f64| -> Vec<psu6::plot::Series> {
+        range
+            .map(|k| psu6::plot::Series {
+                label: axes[k].to_string(),
+                values: rows.iter().map(|r| r.pose_error[k] * scale).collect(),
+                dashed: false,
+            })
+            .collect()
+    };
+    let translation =
+        Panel { title: "translation".into(), y_label: "actual − commanded (µm)".into(), series: series(0..3, 1e6) };
+    let rotation =
+        Panel { title: "rotation".into(), y_label: "actual − commanded (µrad)".into(), series: series(3..6, 1e6) };
+    panels(&pose, Some(&format!("Pose error, {title}")), &samples.time, &[translation, rotation], false)?;
+    for path in [csv, force, pose] {
+        println!("{}", path.display());
+    }
+    let outside =
+        psu6::check::stroke_excursions(rig, samples.time.iter().copied().zip(rows.iter().map(|r| &r.rigid.s)));
+    stroke_verdict(&outside)
+}
+
 /// Failure, with each slider named, when the motion leaves the stroke.
 fn stroke_verdict(outside: &[String]) -> Result<ExitCode, String> {
     if outside.is_empty() {
@@ -243,9 +335,9 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
             eprintln!("the FMU binaries need {}", fmus.requirement);
             Ok(ExitCode::SUCCESS)
         }
-        Command::Simulate { geometry, motion, via, fmu, out } => simulate(
+        Command::Simulate { geometry, motion, model, via, fmu, out } => simulate(
             workspace,
-            SimulateArgs { geometry: geometry.as_deref(), motion: &motion, via, fmu: fmu.as_deref(), out: &out },
+            SimulateArgs { geometry: geometry.as_deref(), motion: &motion, model, via, fmu: fmu.as_deref(), out: &out },
         ),
         Command::Check { geometry, motion } => {
             let rig = load(geometry.as_deref())?;

@@ -45,6 +45,32 @@ fn tick_label(value: f64, span: f64) -> String {
     }
 }
 
+/// One line of a panel.
+pub struct Series {
+    pub label: String,
+    pub values: Vec<f64>,
+    /// Sliders 4–6 are dashed and thinner: on a symmetric rig they lie on top of 1–3.
+    pub dashed: bool,
+}
+
+/// One chart of a picture.
+pub struct Panel {
+    pub title: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+}
+
+/// The six slider series of `rows`, `pick(row)` the six values at a sample, named `{name}{i}`.
+pub fn slider_series<R>(name: &str, rows: &[R], pick: impl Fn(&R) -> [f64; 6]) -> Vec<Series> {
+    (0..6)
+        .map(|i| Series {
+            label: format!("{name}{}", i + 1),
+            values: rows.iter().map(|r| pick(r)[i]).collect(),
+            dashed: i >= 3,
+        })
+        .collect()
+}
+
 /// One PNG: `pick(row)` gives the six slider values at a sample. Sliders 4–6 are dashed.
 pub fn six_lines(
     path: &Path,
@@ -55,77 +81,108 @@ pub fn six_lines(
     rows: &[Row],
     pick: impl Fn(&Row) -> [f64; 6],
 ) -> Result<(), String> {
-    if samples.time.len() < 2 {
+    let panel = Panel {
+        title: title.to_string(),
+        y_label: y_label.to_string(),
+        series: slider_series(series_name, rows, pick),
+    };
+    panels(path, None, &samples.time, &[panel], false)
+}
+
+/// One PNG of panels side by side over `time`, each with its own caption, under an overall
+/// `title` if given; with `shared_y` every panel has the same value range, so that they compare
+/// by eye.
+pub fn panels(path: &Path, title: Option<&str>, time: &[f64], panels: &[Panel], shared_y: bool) -> Result<(), String> {
+    if time.len() < 2 {
         return Err(format!("{}: a plot needs two samples or more, the motion has one", path.display()));
     }
     let error = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
-    let (mut low, mut high) = (f64::INFINITY, f64::NEG_INFINITY);
-    for (t, row) in samples.time.iter().zip(rows) {
-        for (i, v) in pick(row).into_iter().enumerate() {
-            if !v.is_finite() {
-                return Err(format!(
-                    "{}: {series_name}{} is {v} at t = {}",
-                    path.display(),
-                    i + 1,
-                    psu6_model::display_time(*t)
-                ));
+    let mut ranges = Vec::with_capacity(panels.len());
+    for panel in panels {
+        let (mut low, mut high) = (f64::INFINITY, f64::NEG_INFINITY);
+        for series in &panel.series {
+            for (t, &v) in time.iter().zip(&series.values) {
+                if !v.is_finite() {
+                    return Err(format!(
+                        "{}: {} is {v} at t = {}",
+                        path.display(),
+                        series.label,
+                        psu6_model::display_time(*t)
+                    ));
+                }
+                low = low.min(v);
+                high = high.max(v);
             }
-            low = low.min(v);
-            high = high.max(v);
         }
+        ranges.push((low, high));
+    }
+    if shared_y {
+        let low = ranges.iter().map(|r| r.0).fold(f64::INFINITY, f64::min);
+        let high = ranges.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max);
+        ranges.iter_mut().for_each(|r| *r = (low, high));
     }
     font()?;
-    let (t0, t1) = (samples.time[0], *samples.time.last().expect("two samples"));
-    // A constant series still gets a visible band around it.
-    let margin = 0.05 * (high - low).max(1e-6 * high.abs().max(low.abs()).max(1.0));
-    let (y0, y1) = (low - margin, high + margin);
-    let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
+    let (t0, t1) = (time[0], *time.last().expect("two samples"));
+    let root = BitMapBackend::new(path, (1000 * panels.len() as u32, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| error(&e))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 26))
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(90)
-        .build_cartesian_2d(t0..t1, y0..y1)
-        .map_err(|e| error(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc(y_label)
-        .label_style(("sans-serif", 16))
-        .x_label_formatter(&|t| tick_label(*t, t1 - t0))
-        .y_label_formatter(&|v| tick_label(*v, y1 - y0))
-        .draw()
-        .map_err(|e| error(&e))?;
-    for i in 0..6 {
-        let color = Palette99::pick(i).to_rgba();
-        let points: Vec<(f64, f64)> = samples.time.iter().zip(rows).map(|(t, row)| (*t, pick(row)[i])).collect();
-        let label = format!("{series_name}{}", i + 1);
-        // Sliders 4-6 dashed and thinner: on a symmetric rig they lie on top of 1-3.
-        if i < 3 {
-            chart
-                .draw_series(LineSeries::new(points, color.stroke_width(4)))
-                .map_err(|e| error(&e))?
-                .label(label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(4)));
-        } else {
-            chart
-                .draw_series(DashedLineSeries::new(points, 10, 8, color.stroke_width(2)))
-                .map_err(|e| error(&e))?
-                .label(label)
-                .legend(move |(x, y)| {
-                    plotters::element::DashedPathElement::new(vec![(x, y), (x + 20, y)], 7, 5, color.stroke_width(2))
-                });
+    let root = match title {
+        Some(title) => root.titled(title, ("sans-serif", 28)).map_err(|e| error(&e))?,
+        None => root,
+    };
+    for ((area, panel), (low, high)) in root.split_evenly((1, panels.len())).iter().zip(panels).zip(ranges) {
+        // A constant series still gets a visible band around it.
+        let margin = 0.05 * (high - low).max(1e-6 * high.abs().max(low.abs()).max(1.0));
+        let (y0, y1) = (low - margin, high + margin);
+        let mut chart = ChartBuilder::on(area)
+            .caption(&panel.title, ("sans-serif", 24))
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(90)
+            .build_cartesian_2d(t0..t1, y0..y1)
+            .map_err(|e| error(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc(&panel.y_label)
+            .label_style(("sans-serif", 16))
+            .x_label_formatter(&|t| tick_label(*t, t1 - t0))
+            .y_label_formatter(&|v| tick_label(*v, y1 - y0))
+            .draw()
+            .map_err(|e| error(&e))?;
+        for (i, series) in panel.series.iter().enumerate() {
+            let color = Palette99::pick(i).to_rgba();
+            let points: Vec<(f64, f64)> = time.iter().copied().zip(series.values.iter().copied()).collect();
+            let label = series.label.clone();
+            if series.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(points, 10, 8, color.stroke_width(2)))
+                    .map_err(|e| error(&e))?
+                    .label(label)
+                    .legend(move |(x, y)| {
+                        plotters::element::DashedPathElement::new(
+                            vec![(x, y), (x + 20, y)],
+                            7,
+                            5,
+                            color.stroke_width(2),
+                        )
+                    });
+            } else {
+                chart
+                    .draw_series(LineSeries::new(points, color.stroke_width(4)))
+                    .map_err(|e| error(&e))?
+                    .label(label)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(4)));
+            }
         }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 16))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| error(&e))?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| error(&e))?;
     root.present().map_err(|e| error(&e))
 }
 

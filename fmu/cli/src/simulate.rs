@@ -270,3 +270,88 @@ pub fn csv(samples: &Samples, rows: &[Row]) -> String {
     }
     text
 }
+
+/// Outputs of one sample of the elastic model, with the rigid model's forces beside.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ElasticRow {
+    /// The commanded slider motion and the rigid model's forces.
+    pub rigid: Row,
+    pub forces: [f64; 6],
+    pub pose_error: [f64; 6],
+    pub tensions: [f64; 6],
+    pub frequencies: [f64; 6],
+    pub actual: [f64; 6],
+}
+
+/// Through the elastic model core the elastic FMUs run (its co-simulation integrator, default
+/// tolerance): the inputs of each sample held over the step to the next, as in co-simulation;
+/// each row is read once that sample's inputs are set.
+pub fn run_elastic(samples: &Samples) -> Result<Vec<ElasticRow>, String> {
+    use psu6_fmu::model::{Model, Settable, Which};
+    use psu6_model::signals::elastic;
+    let rigid_rows = run_native(samples)?;
+    let mut model = Model::new(Which::Elastic);
+    let read = |model: &mut Model, key: Key| -> Result<[f64; 6], String> {
+        let mut values = [0.0; 6];
+        for (value, vr) in values.iter_mut().zip(elastic::TABLE.range(key)) {
+            *value = model.get_real(vr as u32).map_err(|e| e.to_string())?;
+        }
+        Ok(values)
+    };
+    let mut rows = Vec::with_capacity(samples.time.len());
+    for (k, ((t, u), rigid)) in samples.time.iter().zip(&samples.inputs).zip(rigid_rows).enumerate() {
+        let at = |e: &dyn std::fmt::Display| format!("elastic model, t = {}: {e}", psu6_model::display_time(*t));
+        if k == 0 {
+            model.start_at(*t);
+        } else {
+            model.step_to(*t).map_err(|e| at(&e))?;
+        }
+        for (vr, value) in elastic::INPUTS.zip(u) {
+            model.set_real(vr as u32, *value, Settable::InputsAndParameters).map_err(|e| at(&e))?;
+        }
+        if k == 0 {
+            model.check_parameters().map_err(|e| at(&e))?;
+            model.initialize().map_err(|e| at(&e))?;
+        }
+        model.update().map_err(|e| at(&e))?;
+        rows.push(ElasticRow {
+            rigid,
+            forces: read(&mut model, Key::SliderForce)?,
+            pose_error: read(&mut model, Key::PoseError)?,
+            tensions: read(&mut model, Key::StrutTension)?,
+            frequencies: read(&mut model, Key::NaturalFrequency)?,
+            actual: read(&mut model, Key::ActualPose)?,
+        });
+    }
+    Ok(rows)
+}
+
+/// The elastic CSV header: the rigid CSV's columns with the elastic forces as F1..F6, then the
+/// rigid forces (`F1_rigid`..), the pose errors, tensions, natural frequencies and actual pose.
+pub fn elastic_csv_header() -> Vec<String> {
+    use psu6_model::signals::elastic;
+    let mut names = rigid::csv_columns();
+    names.extend(TABLE.names(Key::SliderForce).into_iter().map(|n| format!("{n}_rigid")));
+    for key in elastic::CSV_GROUPS.into_iter().skip(1) {
+        names.extend(elastic::TABLE.names(key));
+    }
+    names
+}
+
+/// Elastic CSV text, values in shortest exact form.
+pub fn elastic_csv(samples: &Samples, rows: &[ElasticRow]) -> String {
+    let mut text = elastic_csv_header().join(",");
+    text.push('\n');
+    for ((t, u), row) in samples.time.iter().zip(&samples.inputs).zip(rows) {
+        let (motion, _) = rigid::motion_and_load(u);
+        write!(text, "{t:?}").unwrap();
+        let r = &row.rigid;
+        let outputs = r.s.iter().chain(&r.s_dot).chain(&r.s_ddot).chain(&row.forces).chain(&r.forces);
+        let elastic = row.pose_error.iter().chain(&row.tensions).chain(&row.frequencies).chain(&row.actual);
+        for v in motion.q.iter().chain(motion.qd.iter()).chain(motion.qdd.iter()).chain(outputs).chain(elastic) {
+            write!(text, ",{v:?}").unwrap();
+        }
+        text.push('\n');
+    }
+    text
+}
