@@ -322,3 +322,64 @@ fn psu6_check_on_mutated_geometry_files_exits_cleanly_and_briefly() {
     }
     assert!(passed > 5 && failed > 20, "{passed} passed, {failed} failed");
 }
+
+#[test]
+fn elastic_pitch_csv_has_the_elastic_outputs_and_starts_at_the_numeric_equilibrium() {
+    use psu6_model::elastic::{Spring, State};
+    let dir = tempfile::tempdir().unwrap();
+    let (header, rows) = simulate(dir.path(), &["--model", "elastic"]);
+    assert_eq!(header, psu6::simulate::elastic_csv_header());
+    assert_eq!(rows.len(), 2001);
+    let column = |name: &str| header.iter().position(|h| h == name).unwrap();
+    // At t = 0 the quasi-static start, as the numeric Newton–Euler model finds it.
+    let rig = Rig::wind_tunnel();
+    let spring = Spring::of(&rig).unwrap();
+    let start = motion::pure_pitch(10f64.to_radians(), 1.0, 0.0);
+    let q = rig.quasi_static_pose(&rig.platform, &spring, &start, &Wrench::default()).unwrap();
+    let sliders = rig.slider_command(&start).unwrap();
+    let state = State { q, q_dot: start.qd };
+    let want = rig.elastic_response(&rig.platform, &spring, &state, &sliders, &Wrench::default()).unwrap();
+    for i in 0..6 {
+        let got = rows[0][column(&format!("F{}", i + 1))];
+        assert!((got - want.forces[i]).abs() <= 1e-9 * want.forces.amax(), "F{}: {got} vs {}", i + 1, want.forces[i]);
+        let error = rows[0][column(&format!("pose_error_{}", ["x", "y", "z", "roll", "pitch", "yaw"][i]))];
+        assert!((error - (q[i] - start.q[i])).abs() < 1e-12, "pose error {i}: {error}");
+    }
+    for row in &rows {
+        // Mirror symmetry under pure pitch, but for rounding: lateral deviations of 1e-14 rad
+        // times a stiffness of 3e7 N/m are 1e-8 of the forces. Steel struts ripple by well
+        // under a newton.
+        for i in 1..=3 {
+            assert!((row[column(&format!("F{i}"))] - row[column(&format!("F{}", i + 3))]).abs() < 1e-7 * 70.0);
+        }
+        let ripple = (1..=6).map(|i| (row[column(&format!("F{i}"))] - row[column(&format!("F{i}_rigid"))]).abs());
+        assert!(ripple.fold(0.0, f64::max) < 1.0);
+        assert!(row[column("pose_error_y")].abs() < 1e-13 && row[column("pose_error_roll")].abs() < 1e-12);
+        assert!(row[column("natural_frequency_1")] > 50.0);
+    }
+}
+
+#[test]
+fn check_reports_the_elastic_struts() {
+    let output = psu6(&["check"]);
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success(), "{}", stderr(&output));
+    for part in ["natural frequencies at home (Hz): 119.", "lowest natural frequency", "peak pose error", "peak |F − F_rigid|"] {
+        assert!(text.contains(part), "{part:?} in:\n{text}");
+    }
+}
+
+#[test]
+fn a_rigid_only_rig_has_no_elastic_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = psu6_model::geometry::DEFAULT_GEOMETRY
+        .lines()
+        .filter(|l| !["youngs_modulus", "section_area", "axial_damping"].iter().any(|k| l.starts_with(k)))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let path = dir.path().join("rigid_only.toml");
+    std::fs::write(&path, text).unwrap();
+    let output = psu6(&["simulate", "--model", "elastic", "--geometry", path.to_str().unwrap()]);
+    assert!(!output.status.success());
+    assert!(stderr(&output).contains("youngs_modulus and section_area"), "{}", stderr(&output));
+}
