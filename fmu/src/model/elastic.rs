@@ -250,6 +250,13 @@ impl ElasticModel {
     /// extrapolated from the step's start; the outputs are then those at `time`.
     pub fn step_to(&mut self, time: f64) -> Result<(), String> {
         let span = time - self.time();
+        // Inputs without a motion (NaN, out of reach): the state holds, time goes on, and the
+        // evaluation after the step says why (Warning, reachable false), as in the rigid model.
+        let valid = check_inputs(&TABLE, &self.values).is_ok() && self.command().sliders().is_ok();
+        if !valid || !self.started {
+            self.set_time(time);
+            return Ok(());
+        }
         let start = self.command();
         let tolerance = self.values[elastic::INTEGRATOR_TOLERANCE];
         let (q, q_dot) = self.state();
