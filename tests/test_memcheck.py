@@ -11,11 +11,15 @@ from pathlib import Path
 import pytest
 from fmpy import read_model_description
 
-from conftest import FMI2, FMI3
+from conftest import FMI2, FMI3, FMU_DIR
 
 HERE = Path(__file__).resolve().parent
+ELASTIC2, ELASTIC3 = FMU_DIR / "wind_tunnel_elastic.fmu", FMU_DIR / "wind_tunnel_elastic_fmi3.fmu"
 CASES = [("fmi2-cs", FMI2, "binaries/linux64/wind_tunnel.so"), ("fmi2-me", FMI2, "binaries/linux64/wind_tunnel.so"),
-         ("fmi3-cs", FMI3, "binaries/x86_64-linux/wind_tunnel.so")]
+         ("fmi3-cs", FMI3, "binaries/x86_64-linux/wind_tunnel.so"),
+         ("fmi2-cs", ELASTIC2, "binaries/linux64/wind_tunnel_elastic.so"), ("fmi2-me", ELASTIC2, "binaries/linux64/wind_tunnel_elastic.so"),
+         ("fmi3-cs", ELASTIC3, "binaries/x86_64-linux/wind_tunnel_elastic.so")]
+IDS = [f"{mode}-{'elastic' if 'elastic' in member else 'rigid'}" for mode, _, member in CASES]
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +34,7 @@ def sequence(tmp_path_factory):
     return binary
 
 
-@pytest.mark.parametrize("mode,fmu,member", CASES, ids=[c[0] for c in CASES])
+@pytest.mark.parametrize("mode,fmu,member", CASES, ids=IDS)
 def test_a_call_sequence_is_memcheck_clean(sequence, tmp_path, mode, fmu, member):
     library = tmp_path / "fmu.so"
     with zipfile.ZipFile(fmu) as archive:
