@@ -1,5 +1,5 @@
 //! A co-simulation step through the C API allocates nothing: setting the inputs, doStep,
-//! getting every Real output and the Booleans, in FMI 2 and FMI 3. Counted per thread by this
+//! getting every Real output and the Booleans, in FMI 2 and FMI 3, rigid and elastic. Counted per thread by this
 //! test binary's allocator, so other tests running at the same time do not count.
 
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -75,6 +75,45 @@ fn fmi2_co_simulation_steps_do_not_allocate() {
     assert_eq!(fmi2ExitInitializationMode(c), 0);
     let (input_refs, output_refs, booleans) =
         (refs(Role::Input, Kind::Real), refs(Role::Output, Kind::Real), refs(Role::Output, Kind::Boolean));
+    let (mut values, mut outputs, mut flags) = (vec![0.0; input_refs.len()], vec![0.0; output_refs.len()], vec![0; 2]);
+    let mut step = |k: usize| unsafe {
+        inputs(k, &mut values);
+        assert_eq!(fmi2SetReal(c, input_refs.as_ptr(), input_refs.len(), values.as_ptr()), 0);
+        assert_eq!(fmi2DoStep(c, k as f64 * 1e-3, 1e-3, 1), 0);
+        assert_eq!(fmi2GetReal(c, output_refs.as_ptr(), output_refs.len(), outputs.as_mut_ptr()), 0);
+        assert_eq!(fmi2GetBoolean(c, booleans.as_ptr(), booleans.len(), flags.as_mut_ptr()), 0);
+    };
+    step(0);
+    let before = allocations();
+    for k in 1..200 {
+        step(k);
+    }
+    assert_eq!(allocations() - before, 0, "allocations in 199 steps");
+    assert!(outputs.iter().all(|v| v.is_finite()) && outputs.iter().any(|v| *v != 0.0) && flags == [1, 1]);
+    unsafe { fmi2FreeInstance(c) };
+}
+
+#[test]
+fn elastic_fmi2_co_simulation_steps_do_not_allocate() {
+    use crate::fmi2::*;
+    use psu6_model::signals::elastic;
+    let token = CString::new(crate::model::Which::Elastic.token()).unwrap();
+    let name = CString::new("alloc").unwrap();
+    type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
+    let logger = unsafe { std::mem::transmute::<Fixed, LoggerCallback>(quiet2) };
+    let callbacks = CallbackFunctions::with_logger(logger);
+    let c = unsafe { fmi2Instantiate(name.as_ptr(), 1, token.as_ptr(), std::ptr::null(), &callbacks, 0, 0) };
+    assert!(!c.is_null());
+    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), 0);
+    assert_eq!(fmi2EnterInitializationMode(c), 0);
+    assert_eq!(fmi2ExitInitializationMode(c), 0);
+    let input_refs: Vec<u32> = elastic::INPUTS.map(|i| i as u32).collect();
+    // Every Real output, the natural frequencies (computed when read) among them.
+    let output_refs: Vec<u32> = (0..elastic::SIGNALS)
+        .filter(|&i| elastic::TABLE.locate(i).is_some_and(|(g, _)| g.role == Role::Output && g.kind == Kind::Real))
+        .map(|i| i as u32)
+        .collect();
+    let booleans = [elastic::REACHABLE as u32, elastic::WITHIN_STROKE as u32];
     let (mut values, mut outputs, mut flags) = (vec![0.0; input_refs.len()], vec![0.0; output_refs.len()], vec![0; 2]);
     let mut step = |k: usize| unsafe {
         inputs(k, &mut values);
