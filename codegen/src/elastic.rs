@@ -93,6 +93,9 @@ pub struct ElasticEquations {
     pub length_squared: [Expr; 6],
     /// Row i: ∇l_i in q.
     pub length_gradients: [[Expr; 6]; 6],
+    /// Each chain's results of its own (its parts of −R(0) and M, tension, length, force and
+    /// length gradient), in the same order for every chain: what pairs of chains can share.
+    pub chain_results: Vec<Vec<Expr>>,
 }
 
 impl ElasticEquations {
@@ -211,9 +214,11 @@ fn hessian<const N: usize>(g: &mut Graph, kinetic: Expr, rates: &[Expr; N]) -> [
     std::array::from_fn(|a| std::array::from_fn(|b| rows[a.min(b)][a.max(b)]))
 }
 
-/// Adds `B_pᵀ·A·B_p` to the upper triangle of `mass`, for a point at `offset` from O0 whose
-/// rate is `ṗ = B_p·q̇`, `B_p = [1 | e_k × r]`.
-fn add_point_mass(g: &mut Graph, mass: &mut [[Expr; 6]; 6], a: &[[Expr; 3]; 3], offset: &Vec3, euler_axes: &[Vec3; 3]) {
+/// `B_pᵀ·A·B_p` (upper triangle) for a point at `offset` from O0 whose rate is `ṗ = B_p·q̇`,
+/// `B_p = [1 | e_k × r]`.
+fn point_mass(g: &mut Graph, a: &[[Expr; 3]; 3], offset: &Vec3, euler_axes: &[Vec3; 3]) -> [[Expr; 6]; 6] {
+    let zero = g.zero();
+    let mut mass = [[zero; 6]; 6];
     let columns: [Vec3; 3] = std::array::from_fn(|k| vector::cross(g, &euler_axes[k], offset));
     let a_columns: [Vec3; 3] = std::array::from_fn(|k| {
         std::array::from_fn(|row| {
@@ -222,17 +227,28 @@ fn add_point_mass(g: &mut Graph, mass: &mut [[Expr; 6]; 6], a: &[[Expr; 3]; 3], 
         })
     });
     for i in 0..3 {
-        for j in i..3 {
-            mass[i][j] = g.add(mass[i][j], a[i][j]);
-        }
+        mass[i][i..3].copy_from_slice(&a[i][i..3]);
         for k in 0..3 {
-            mass[i][3 + k] = g.add(mass[i][3 + k], a_columns[k][i]);
+            mass[i][3 + k] = a_columns[k][i];
         }
     }
     for j in 0..3 {
         for k in j..3 {
-            let product = vector::dot(g, &columns[j], &a_columns[k]);
-            mass[3 + j][3 + k] = g.add(mass[3 + j][3 + k], product);
+            mass[3 + j][3 + k] = vector::dot(g, &columns[j], &a_columns[k]);
+        }
+    }
+    mass
+}
+
+/// The upper triangle's entries in row order.
+fn upper(matrix: &[[Expr; 6]; 6]) -> impl Iterator<Item = Expr> + '_ {
+    (0..6).flat_map(move |j| (j..6).map(move |k| matrix[j][k]))
+}
+
+fn add_upper(g: &mut Graph, sum: &mut [[Expr; 6]; 6], term: &[[Expr; 6]; 6]) {
+    for j in 0..6 {
+        for k in j..6 {
+            sum[j][k] = g.add(sum[j][k], term[j][k]);
         }
     }
 }
@@ -248,7 +264,7 @@ pub fn derive_elastic(rig: &Rig) -> ElasticEquations {
     let mut d_dt_q = Derivative::with_seeds(&g, seeds.chain(sliders));
     let Placement { o0, axes, euler_axes, motion } = Placement::new(&mut g, rig, (&q, &q_dot, &q_ddot), &mut d_dt_q);
     let gravity = vector::constant(&mut g, &rig.gravity);
-    let mut residual = rotation_equations(&mut g, (&q, &q_dot, &inputs.platform), &axes, &mut d_dt_q);
+    let residual = rotation_equations(&mut g, (&q, &q_dot, &inputs.platform), &axes, &mut d_dt_q);
     let zero = g.zero();
     let mut mass_matrix = [[zero; 6]; 6];
     let rotational = rotational_kinetic(&mut g, &q_dot, &inputs.platform, &axes);
@@ -268,7 +284,11 @@ pub fn derive_elastic(rig: &Rig) -> ElasticEquations {
     let mut at_com = space.at(&g, &com);
     let com_force = com_force.map(|e| at_com.apply(&mut g, e));
     let com_mass = std::array::from_fn(|a| std::array::from_fn(|b| if a == b { mass } else { zero }));
-    add_point_mass(&mut g, &mut mass_matrix, &com_mass, &com.offset, &euler_axes);
+    let contribution = point_mass(&mut g, &com_mass, &com.offset, &euler_axes);
+    add_upper(&mut g, &mut mass_matrix, &contribution);
+    // The residual at q̈ = 0, part by part: each chain's part is then a result of its own.
+    let mut at_rest = Substitution::new(&g, q_ddot.map(|e| (e, zero)));
+    let com_force = com_force.map(|e| at_rest.apply(&mut g, e));
     let com_moment = vector::cross(&mut g, &com.offset, &com_force);
     point_forces = vector::add(&mut g, &point_forces, &com_force);
     point_moments = vector::add(&mut g, &point_moments, &com_moment);
@@ -279,6 +299,7 @@ pub fn derive_elastic(rig: &Rig) -> ElasticEquations {
     let mut tensions = [zero; 6];
     let mut length_squared = [zero; 6];
     let mut length_gradients = [[zero; 6]; 6];
+    let mut chain_results = Vec::with_capacity(6);
     for k in 0..6 {
         let joint = vector::constant(&mut g, &rig.chains[k].joint);
         let point = motion.carry(&mut g, &o0, &joint);
@@ -286,8 +307,10 @@ pub fn derive_elastic(rig: &Rig) -> ElasticEquations {
         let slider_pairs = [(sigma, inputs.s[k]), (sigma_dot, inputs.s_dot[k]), (sigma_ddot, inputs.s_ddot[k])];
         let mut bind = Substitution::new(&g, space.pairs(&point).chain(slider_pairs));
         let joint_force = local.joint_force.map(|e| bind.apply(&mut g, e));
+        let joint_force = joint_force.map(|e| at_rest.apply(&mut g, e));
         let joint_mass = local.joint_mass.map(|row| row.map(|e| bind.apply(&mut g, e)));
-        add_point_mass(&mut g, &mut mass_matrix, &joint_mass, &point.offset, &euler_axes);
+        let contribution = point_mass(&mut g, &joint_mass, &point.offset, &euler_axes);
+        add_upper(&mut g, &mut mass_matrix, &contribution);
         let n = local.n.map(|e| bind.apply(&mut g, e));
         forces[k] = bind.apply(&mut g, local.slider_force);
         tensions[k] = bind.apply(&mut g, local.tension);
@@ -299,20 +322,20 @@ pub fn derive_elastic(rig: &Rig) -> ElasticEquations {
         let lever = vector::cross(&mut g, &point.offset, &n);
         length_gradients[k] =
             std::array::from_fn(|j| if j < 3 { n[j] } else { vector::dot(&mut g, &euler_axes[j - 3], &lever) });
+        let mut results: Vec<Expr> = joint_force.into_iter().chain(moment).chain(upper(&contribution)).collect();
+        results.extend([tensions[k], length_squared[k], forces[k]]);
+        results.extend(length_gradients[k]);
+        chain_results.push(results);
     }
+    let mut residual = residual.map(|e| at_rest.apply(&mut g, e));
     for k in 0..3 {
         residual[k] = g.add(residual[k], point_forces[k]);
         let projected = vector::dot(&mut g, &euler_axes[k], &point_moments);
         residual[3 + k] = g.add(residual[3 + k], projected);
     }
     let load = generalized_load(&mut g, (&q_dot, &inputs.load), &motion, &axes);
-    let residual: [Expr; 6] = std::array::from_fn(|k| g.sub(residual[k], load[k]));
-
-    let mut at_rest = Substitution::new(&g, q_ddot.map(|e| (e, zero)));
-    let generalized_force = residual.map(|r| {
-        let r0 = at_rest.apply(&mut g, r);
-        g.neg(r0)
-    });
+    // M·q̈ = −R(0).
+    let generalized_force = std::array::from_fn(|k| g.sub(load[k], residual[k]));
     ElasticEquations {
         graph: g,
         inputs,
@@ -322,5 +345,6 @@ pub fn derive_elastic(rig: &Rig) -> ElasticEquations {
         tensions,
         length_squared,
         length_gradients,
+        chain_results,
     }
 }

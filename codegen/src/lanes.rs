@@ -16,6 +16,8 @@ pub enum Operand {
     Shared(Expr),
     /// A constant per lane.
     Constants(f64, f64),
+    /// An input per lane (each chain's own slider command, say), packed into one pair.
+    Inputs(Expr, Expr),
     /// Another two-lane value.
     Pair(usize),
 }
@@ -55,6 +57,9 @@ impl Matcher<'_> {
         }
         if let (Some(x), Some(y)) = (self.graph.known_value(a), self.graph.known_value(b)) {
             return Some(Operand::Constants(x, y));
+        }
+        if self.graph.is_input(a) && self.graph.is_input(b) {
+            return Some(Operand::Inputs(a, b));
         }
         if let Some(&known) = self.memo.get(&(a, b)) {
             return known;

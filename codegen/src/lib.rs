@@ -88,6 +88,11 @@ pub fn generate_with(rig: &Rig, source: &str, options: Options) -> Generated {
             &elastic.graph,
             &elastic.first_stage().into_iter().chain(elastic.forces).collect::<Vec<_>>(),
         ),
+        elastic_lanes: if options.pair_chains {
+            report::LaneCounts::of(&elastic.graph, &lanes::pair_chains(&elastic.graph, &elastic.chain_results))
+        } else {
+            report::LaneCounts::default()
+        },
         lanes: report::LaneCounts::of(graph, &pairing),
         graph_nodes: graph.len(),
         lines: code.lines().count(),

@@ -142,6 +142,7 @@ pub struct Report {
     /// `elastic_evaluate`: before the LDLᵀ solve, and the slider forces after it.
     pub elastic: OpCounts,
     pub elastic_forces: OpCounts,
+    pub elastic_lanes: LaneCounts,
     pub lanes: LaneCounts,
     pub graph_nodes: usize,
     pub lines: usize,
@@ -180,6 +181,18 @@ impl fmt::Display for Report {
             "elastic_evaluate (M, −R(0), N; then F): {} + {} flops, and the 6×6 LDLᵀ solve",
             self.elastic.flops(),
             self.elastic_forces.flops().saturating_sub(self.elastic.flops())
-        )
+        )?;
+        let lanes = &self.elastic_lanes;
+        if lanes.operations > 0 {
+            let chains: Vec<String> = lanes.matching.iter().map(|(a, b)| format!("{a}+{b}")).collect();
+            write!(
+                f,
+                "\n  two lanes (chains {}): {} of the flops in {} paired operations",
+                chains.join(", "),
+                lanes.flops,
+                lanes.operations
+            )?;
+        }
+        Ok(())
     }
 }

@@ -79,3 +79,40 @@ fn the_skew_rig_paired_and_one_lane_agree_bit_for_bit() {
     let skew = common::skew();
     compare(&skew.rig, skew.evaluate, skew_one_lane::evaluate);
 }
+
+/// The elastic equations of `rig`, paired and one lane, on 10,000 deflected states.
+fn compare_elastic(rig: &Rig, paired: common::ElasticEvaluate, one_lane: common::ElasticEvaluate) {
+    let base = psu6_model::elastic::Spring::of(rig).unwrap();
+    let spring = [base.stiffness, base.damping];
+    let platform = rig.platform.values();
+    let mut rng = SplitMix64::new(8);
+    let mut compared = 0;
+    for k in 0..10_000 {
+        let motion = random_motion(rig, &mut rng);
+        let Ok(command) = rig.slider_command(&motion) else { continue };
+        let sliders = psu6_equations::SliderMotion {
+            s: command.s.into(),
+            s_dot: command.s_dot.into(),
+            s_ddot: command.s_ddot.into(),
+        };
+        let q: [f64; 6] = (motion.q + 1e-4 * rng.vector6([1.0; 6])).into();
+        let q_dot: [f64; 6] = (motion.qd + 1e-2 * rng.vector6([1.0; 6])).into();
+        let load: [f64; 6] = rng.vector6([300.0, 300.0, 300.0, 60.0, 60.0, 60.0]).into();
+        let run = |evaluate: common::ElasticEvaluate| {
+            evaluate(&q, &q_dot, &sliders, &load, &platform, &spring)
+                .map(|r| bits(&[r.q_ddot, r.forces, r.tensions].concat()))
+                .map_err(|e| e.to_string())
+        };
+        let (a, b) = (run(paired), run(one_lane));
+        compared += usize::from(a.is_ok());
+        assert_eq!(a, b, "state {k}");
+    }
+    assert!(compared > 9_000, "{compared} valid states");
+}
+
+#[test]
+fn the_elastic_equations_paired_and_one_lane_agree_bit_for_bit() {
+    let (built, skew) = (common::built(), common::skew());
+    compare_elastic(&built.rig, built.elastic, one_lane::elastic_evaluate);
+    compare_elastic(&skew.rig, skew.elastic, skew_one_lane::elastic_evaluate);
+}

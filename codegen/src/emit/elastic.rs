@@ -13,7 +13,8 @@ use crate::elastic::ElasticEquations;
 use crate::expr::Expr;
 use crate::lanes::Pairing;
 
-pub fn functions(rig: &Rig, eq: &ElasticEquations) -> TokenStream {
+/// The elastic functions; with `pair_chains`, matched chains two at a time.
+pub fn functions(rig: &Rig, eq: &ElasticEquations, pair_chains: bool) -> TokenStream {
     let graph = &eq.graph;
     let mut names = HashMap::new();
     for j in 0..6 {
@@ -36,7 +37,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations) -> TokenStream {
     let epsilon = (1e-6 * rig.strut.length).powi(2);
     let values = eq.length_squared.iter().enumerate().map(|(i, &e)| ((i + 1) as u8, e)).collect();
     let guards = vec![Guard { values, kind: GuardKind::StrutLength { epsilon } }];
-    let pairing = Pairing::default();
+    let pairing = if pair_chains { crate::lanes::pair_chains(graph, &eq.chain_results) } else { Pairing::default() };
     let mut first_sources = sources.clone();
     for e in eq.inputs.q_ddot {
         first_sources.remove(&e);

@@ -180,6 +180,10 @@ impl<'a> Body<'a> {
                     let (x, y) = (literal(x), literal(y));
                     quote!(Pair::new(#x, #y))
                 }
+                Operand::Inputs(x, y) => {
+                    let (x, y) = (self.scalar(x), self.scalar(y));
+                    quote!(Pair::new(#x, #y))
+                }
                 Operand::Pair(child) => {
                     let child = self.pair(child);
                     quote!(#child)

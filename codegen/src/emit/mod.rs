@@ -212,7 +212,7 @@ pub fn emit(rig: &Rig, eq: &Equations, elastic: &ElasticEquations, pairing: &Pai
     );
 
     let constants = constants(rig);
-    let elastic = elastic::functions(rig, elastic);
+    let elastic = elastic::functions(rig, elastic, !pairing.matching.is_empty());
     let file = quote! {
         #constants
         #positions

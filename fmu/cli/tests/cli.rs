@@ -364,7 +364,9 @@ fn check_reports_the_elastic_struts() {
     let output = psu6(&["check"]);
     let text = String::from_utf8_lossy(&output.stdout);
     assert!(output.status.success(), "{}", stderr(&output));
-    for part in ["natural frequencies at home (Hz): 119.", "lowest natural frequency", "peak pose error", "peak |F − F_rigid|"] {
+    for part in
+        ["natural frequencies at home (Hz): 119.", "lowest natural frequency", "peak pose error", "peak |F − F_rigid|"]
+    {
         assert!(text.contains(part), "{part:?} in:\n{text}");
     }
 }
