@@ -53,10 +53,7 @@ struct MotionArgs {
 
 #[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
 enum ModelChoice {
-    /// Rigid struts: the slider forces of the paper's rigid-body dynamics.
     Rigid,
-    /// Elastic struts (the geometry's youngs_modulus and section_area): forces with their
-    /// ripple, pose error, strut tensions and natural frequencies.
     Elastic,
 }
 
@@ -86,7 +83,8 @@ enum Command {
         geometry: Option<PathBuf>,
         #[command(flatten)]
         motion: MotionArgs,
-        /// Which model: rigid struts, or elastic ones.
+        /// `rigid` struts, or `elastic` ones (the geometry's youngs_modulus and section_area):
+        /// forces with their ripple, pose error, strut tensions, natural frequencies.
         #[arg(long, value_enum, default_value = "rigid")]
         model: ModelChoice,
         /// Through the generated code natively, or through the built FMU (`psu6 fmu` first; rigid model).
