@@ -16,7 +16,8 @@ pub enum Operand {
     Shared(Expr),
     /// A constant per lane.
     Constants(f64, f64),
-    /// An input per lane (each chain's own slider command, say), packed into one pair.
+    /// An input per lane, packed into one pair: the same input of two chains (their slider
+    /// commands `L1` and `L4`, say), never two different quantities.
     Inputs(Expr, Expr),
     /// Another two-lane value.
     Pair(usize),
@@ -58,7 +59,7 @@ impl Matcher<'_> {
         if let (Some(x), Some(y)) = (self.graph.known_value(a), self.graph.known_value(b)) {
             return Some(Operand::Constants(x, y));
         }
-        if self.graph.is_input(a) && self.graph.is_input(b) {
+        if self.same_input_of_two_chains(a, b) {
             return Some(Operand::Inputs(a, b));
         }
         if let Some(&known) = self.memo.get(&(a, b)) {
@@ -80,6 +81,15 @@ impl Matcher<'_> {
         });
         self.memo.insert((a, b), result);
         result
+    }
+
+    /// Inputs whose names differ only in the chain number (`L1_dot`, `L4_dot`).
+    fn same_input_of_two_chains(&self, a: Expr, b: Expr) -> bool {
+        let name = |e: Expr| {
+            let symbol = self.graph.as_symbol(e).filter(|_| self.graph.is_input(e))?;
+            Some(self.graph.symbol_name(symbol).replace(|c: char| c.is_ascii_digit(), ""))
+        };
+        matches!((name(a), name(b)), (Some(x), Some(y)) if x == y)
     }
 
     fn both(&mut self, a1: Expr, b1: Expr, a2: Expr, b2: Expr) -> Option<(Operand, Operand)> {

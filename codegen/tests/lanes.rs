@@ -94,3 +94,17 @@ fn the_wind_tunnel_rig_pairs_chains_of_equal_branch() {
         }
     }
 }
+
+#[test]
+fn the_same_input_of_two_chains_packs_into_a_pair() {
+    let mut g = Graph::new();
+    let (l1, l4, x) = (g.symbol("L1_dot"), g.symbol("L4_dot"), g.symbol("x"));
+    let (two, five) = (g.constant(2.0), g.constant(5.0));
+    let (a, b) = (g.mul(two, l1), g.mul(five, l4));
+    let pairing = pair_chains(&g, &[vec![a], vec![b]]);
+    let (id, _) = pairing.owner[&a];
+    assert_eq!(operands(&pairing, id), [Operand::Constants(2.0, 5.0), Operand::Inputs(l1, l4)]);
+    // Another quantity is not packed with it.
+    let c = g.mul(five, x);
+    assert!(pair_chains(&g, &[vec![a], vec![c]]).used.is_empty());
+}
