@@ -126,3 +126,74 @@ fn co_simulation_reproduces_a_tight_reference_integration() {
     eprintln!("default integrator_tolerance: F {forces:.2e}, N {tensions:.2e}, pose error {pose:.2e} of their largest");
     assert!(forces < 1e-4, "{forces:e}");
 }
+
+/// A motion of constant acceleration in all six axes from a moving start: its extrapolation
+/// over every step is exact, so the command has no jumps and the energy balance holds.
+fn accelerating(t: f64) -> Motion {
+    let (v, a) = (Vector6::new(0.02, -0.01, 0.03, 0.1, -0.2, 0.15), Vector6::new(0.3, 0.2, -0.4, 1.5, 1.0, -1.2));
+    Motion { q: v * t + 0.5 * a * t * t, qd: v + a * t, qdd: a }
+}
+
+/// With c = 0 the change of kinetic, gravity and spring energy equals the sliders' work plus
+/// the load's, along the FMU's own integration; the mismatch shrinks with its tolerance.
+#[test]
+#[cfg_attr(debug_assertions, ignore = "seconds in release, minutes in debug")]
+fn without_damping_the_fmus_integration_balances_energy_and_work() {
+    use crate::fmi2::*;
+    let rig = built_rig();
+    let spring = Spring { damping: 0.0, ..Spring::of(&rig).unwrap() };
+    let steps = 200;
+    let run = |tolerance: f64| -> f64 {
+        let token = CString::new(crate::model::Which::Elastic.token()).unwrap();
+        let name = CString::new("energy").unwrap();
+        type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
+        let logger = unsafe { std::mem::transmute::<Fixed, LoggerCallback>(quiet2) };
+        let callbacks = CallbackFunctions::with_logger(logger);
+        let c = unsafe { fmi2Instantiate(name.as_ptr(), 1, token.as_ptr(), std::ptr::null(), &callbacks, 0, 0) };
+        let set = |refs: &[u32], values: &[f64]| {
+            assert_eq!(unsafe { fmi2SetReal(c, refs.as_ptr(), refs.len(), values.as_ptr()) }, 0);
+        };
+        let get = |key: Key| {
+            let refs: Vec<u32> = TABLE.range(key).map(|i| i as u32).collect();
+            let mut values = [0.0; 6];
+            assert_eq!(unsafe { fmi2GetReal(c, refs.as_ptr(), 6, values.as_mut_ptr()) }, 0);
+            Vector6::from(values)
+        };
+        let inputs = |t: f64| {
+            let values = psu6_model::signals::rigid::inputs(&accelerating(t), &load());
+            let refs: Vec<u32> = (TABLE.range(Key::Pose).start as u32..TABLE.range(Key::Load).end as u32).collect();
+            set(&refs, &values);
+        };
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), 0);
+        assert_eq!(fmi2EnterInitializationMode(c), 0);
+        let parameters = [
+            psu6_model::signals::elastic::SPRING_PARAMETERS.start as u32 + 1,
+            psu6_model::signals::elastic::INTEGRATOR_TOLERANCE as u32,
+        ];
+        set(&parameters, &[0.0, tolerance]);
+        inputs(0.0);
+        assert_eq!(fmi2ExitInitializationMode(c), 0);
+        // Energy and power at each communication point.
+        let mut energy = Vec::new();
+        let mut power = Vec::new();
+        for k in 0..=steps {
+            let t = k as f64 * STEP;
+            if k > 0 {
+                assert_eq!(fmi2DoStep(c, t - STEP, STEP, 1), 0);
+            }
+            let state = elastic::State { q: get(Key::ActualPose), q_dot: get(Key::ActualPoseRate) };
+            let sliders = rig.slider_command(&accelerating(t)).unwrap();
+            energy.push(rig.elastic_energies(&rig.platform, &spring, &state, &sliders).total());
+            power.push(get(Key::SliderForce).dot(&sliders.s_dot) + rig.elastic_load_power(&state, &load()));
+        }
+        unsafe { fmi2FreeInstance(c) };
+        // Simpson's rule over pairs of steps.
+        let work: f64 =
+            (0..steps).step_by(2).map(|k| STEP / 3.0 * (power[k] + 4.0 * power[k + 1] + power[k + 2])).sum();
+        let scale: f64 = power.iter().map(|p| p.abs() * STEP).sum();
+        ((energy[steps] - energy[0]) - work).abs() / scale
+    };
+    let (loose, tight) = (run(1e-5), run(1e-9));
+    eprintln!("energy mismatch (relative to ∫|P|dt): {loose:.2e} at integrator_tolerance 1e-5, {tight:.2e} at 1e-9");
+    assert!(tight < 1.5e-6 && tight < loose / 3.0, "{tight:e} vs {loose:e}");
+}
