@@ -34,7 +34,7 @@ def harness_output(command):
     return [float(line) for line in result.stdout.split()]
 
 
-def test_the_fmu_steps_under_glibc_2_31_as_on_this_machine(old_root, reference):
+def test_the_fmu_steps_under_glibc_2_31_as_on_this_machine(old_root, reference, held_reference):
     version = re.search(r"(\d+)\.(\d+)", subprocess.run(["chroot", str(old_root), "ldd", "--version"],
                                                         capture_output=True, text=True, check=True).stdout)
     assert (int(version[1]), int(version[2])) == (2, 31), version[0]
@@ -54,6 +54,9 @@ def test_the_fmu_steps_under_glibc_2_31_as_on_this_machine(old_root, reference):
                              description.guid] + arguments)
     outside = harness_output([str(work / "harness"), str(work / "wind_tunnel.so"), description.guid] + arguments)
     assert inside == outside
-    scale = max(abs(row[f]) for f in forces)
+    # After the step from row 500's time: that motion extrapolated over the step (row 501 of
+    # the --held reference).
+    expected = held_reference[501]
+    scale = max(abs(expected[f]) for f in forces)
     for f, got in zip(forces, inside):
-        assert abs(got - row[f]) <= 1e-9 * scale, f"{f}: {got} vs {row[f]}"
+        assert abs(got - expected[f]) <= 1e-9 * scale, f"{f}: {got} vs {expected[f]}"
