@@ -157,13 +157,20 @@ fn chain_local(
     let inverse_length = g.div(one, length);
     let n = vector::scale(g, inverse_length, &w);
     let length_rate = vector::dot(g, &n, &w_dot);
-    let radial = vector::scale(g, length_rate, &n);
-    let across = vector::sub(g, &w_dot, &radial);
-    let n_dot = vector::scale(g, inverse_length, &across);
 
-    // K = ½m_s·σ̇² + ½m_t·|σ̇·d + f·l0·ṅ|² + ½I_t·|ṅ|², expanded.
-    let n_dot2 = vector::dot(g, &n_dot, &n_dot);
-    let d_n_dot = vector::dot(g, &direction, &n_dot);
+    // K = ½m_s·σ̇² + ½m_t·|σ̇·d + f·l0·ṅ|² + ½I_t·|ṅ|², expanded. With ṅ = (ẇ − l̇·n)/l and
+    // |n| ≡ 1: |ṅ|² = (|ẇ|² − l̇²)/l² and d·ṅ = (d·ẇ − l̇·(d·n))/l, scalars whose derivatives
+    // (and the Hessian in U̇) cost far less than the vector's.
+    let inverse_length2 = g.powi(inverse_length, 2);
+    let w_dot2 = vector::dot(g, &w_dot, &w_dot);
+    let length_rate2 = g.powi(length_rate, 2);
+    let across2 = g.sub(w_dot2, length_rate2);
+    let n_dot2 = g.mul(across2, inverse_length2);
+    let d_w_dot = vector::dot(g, &direction, &w_dot);
+    let d_n = vector::dot(g, &direction, &n);
+    let radial_part = g.mul(length_rate, d_n);
+    let d_across = g.sub(d_w_dot, radial_part);
+    let d_n_dot = g.mul(d_across, inverse_length);
     let sigma_dot2 = g.powi(sigma_dot, 2);
     let reach = f * l0;
     let a = g.constant(0.5 * (m_s + m_t));
