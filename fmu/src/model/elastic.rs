@@ -6,10 +6,13 @@
 use nalgebra::{Matrix6, Vector6};
 use psu6_equations::{ElasticSolution, SliderMotion};
 use psu6_model::signals::elastic::{self, TABLE};
-use psu6_model::signals::{Key, Kind, Role};
+use psu6_model::signals::Key;
 
 use super::integrator::{self, Stop};
-use super::{check_inputs, check_platform, describe, extrapolated, track_stroke, AccessError, Settable};
+use super::{
+    boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers, real_group, state_body,
+    state_header, track_stroke, AccessError, Settable,
+};
 
 /// The outputs written at each evaluation, in table order.
 const OUTPUTS: [Key; 5] =
@@ -252,12 +255,12 @@ impl ElasticModel {
         let span = time - self.time();
         // Inputs without a motion (NaN, out of reach): the state holds, time goes on, and the
         // evaluation after the step says why (Warning, reachable false), as in the rigid model.
-        let valid = check_inputs(&TABLE, &self.values).is_ok() && self.command().sliders().is_ok();
+        let start = self.command();
+        let valid = check_inputs(&TABLE, &self.values).is_ok() && start.sliders().is_ok();
         if !valid || !self.started {
             self.set_time(time);
             return Ok(());
         }
-        let start = self.command();
         let tolerance = self.values[elastic::INTEGRATOR_TOLERANCE];
         let (q, q_dot) = self.state();
         // The state as its deviation from the command: well scaled for the error control.
@@ -356,30 +359,17 @@ impl ElasticModel {
         check_platform(&TABLE.read(&self.values, Key::Platform))
     }
 
-    fn real_signal(vr: u32) -> Result<(Role, Key), AccessError> {
-        match TABLE.locate(vr as usize) {
-            None => Err(AccessError::Unknown(vr)),
-            Some((group, _)) if group.kind != Kind::Real => Err(AccessError::WrongType(vr)),
-            Some((group, _)) => Ok((group.role, group.key)),
-        }
-    }
-
     pub fn get_real(&mut self, vr: u32) -> Result<f64, AccessError> {
-        let (_, key) = Self::real_signal(vr)?;
-        if key == Key::NaturalFrequency {
+        if real_group(&TABLE, vr)?.key == Key::NaturalFrequency {
             self.update_frequencies();
         }
         Ok(self.values[vr as usize])
     }
 
     pub fn set_real(&mut self, vr: u32, value: f64, settable: Settable) -> Result<(), AccessError> {
-        match Self::real_signal(vr)?.0 {
-            // The inputs are the commanded motion at this time, extrapolated from it.
-            Role::Input => self.inputs_time = self.time(),
-            Role::Parameter if settable == Settable::InputsAndParameters => {}
-            Role::Parameter | Role::Time | Role::Output | Role::State | Role::Local => {
-                return Err(AccessError::NotSettable(vr))
-            }
+        // The inputs are the commanded motion at this time, extrapolated from it.
+        if super::settable(&TABLE, vr, settable)? {
+            self.inputs_time = self.time();
         }
         self.values[vr as usize] = value;
         self.dirty = true;
@@ -387,19 +377,12 @@ impl ElasticModel {
     }
 
     pub fn get_boolean(&self, vr: u32) -> Result<bool, AccessError> {
-        match vr as usize {
-            elastic::REACHABLE => Ok(self.reachable),
-            elastic::WITHIN_STROKE => Ok(!self.outside_stroke.contains(&true)),
-            other if other < elastic::SIGNALS => Err(AccessError::WrongType(vr)),
-            _ => Err(AccessError::Unknown(vr)),
-        }
+        boolean(&TABLE, vr, self.reachable, &self.outside_stroke)
     }
 
     /// Bytes of the whole model, for serialized FMU states.
     pub fn serialize(&self) -> Vec<u8> {
-        let mut bytes = Vec::with_capacity(Self::SERIALIZED_SIZE);
-        bytes.extend_from_slice(Self::MAGIC);
-        bytes.extend_from_slice(&psu6_equations::FINGERPRINT.to_le_bytes());
+        let mut bytes = state_header(Self::MAGIC, Self::SERIALIZED_SIZE);
         for v in self.values.iter().chain([&self.inputs_time, &self.step_size]) {
             bytes.extend_from_slice(&v.to_le_bytes());
         }
@@ -410,41 +393,21 @@ impl ElasticModel {
 
     /// The model of serialized bytes, checked as the rigid model's are.
     pub fn from_bytes(bytes: &[u8]) -> Result<ElasticModel, String> {
-        let Some(rest) = bytes.strip_prefix(Self::MAGIC) else {
-            return Err("not this FMU's state format (version)".into());
-        };
-        if bytes.len() != Self::SERIALIZED_SIZE {
-            return Err(format!("{} bytes, a state of this FMU has {}", bytes.len(), Self::SERIALIZED_SIZE));
-        }
-        let (fingerprint, rest) = rest.split_at(16);
-        if fingerprint != psu6_equations::FINGERPRINT.to_le_bytes() {
-            return Err(format!("serialized by an FMU of another rig, not `{}`", psu6_equations::RIG_NAME));
-        }
-        let (floats, flags) = rest.split_at(8 * (elastic::SIGNALS + 2));
-        let mut numbers = [0.0; elastic::SIGNALS + 2];
-        for (index, (v, chunk)) in numbers.iter_mut().zip(floats.chunks_exact(8)).enumerate() {
-            *v = f64::from_le_bytes(chunk.try_into().expect("eight bytes"));
-            if !v.is_finite() && !elastic::INPUTS.contains(&index) {
-                let name = TABLE.name(index).unwrap_or_else(|| "the integrator's state".into());
-                return Err(format!("{name} is {v}"));
-            }
-        }
-        if let Some(flag) = flags.iter().find(|&&f| f > 1) {
-            return Err(format!("a flag byte is {flag}, not 0 or 1"));
-        }
-        let [inputs_time, step_size] = [numbers[elastic::SIGNALS], numbers[elastic::SIGNALS + 1]];
+        let body = state_body(bytes, Self::MAGIC, Self::SERIALIZED_SIZE)?;
+        let (values, rest) = read_numbers::<{ elastic::SIGNALS }>(&TABLE, body, (0, ""))?;
+        let ([inputs_time, step_size], flags) =
+            read_numbers::<2>(&TABLE, rest, (elastic::SIGNALS, "the integrator's state"))?;
         if step_size < 0.0 {
             return Err(format!("the integrator's step size {step_size} is negative"));
         }
-        let mut values = [0.0; elastic::SIGNALS];
-        values.copy_from_slice(&numbers[..elastic::SIGNALS]);
+        let [reachable, _, started, a, b, c, d, e, f] = read_flags::<9>(flags)?;
         Ok(ElasticModel {
             values,
-            reachable: flags[0] == 1,
+            reachable,
             dirty: true,
-            started: flags[2] == 1,
+            started,
             frequencies_current: false,
-            outside_stroke: std::array::from_fn(|i| flags[3 + i] == 1),
+            outside_stroke: [a, b, c, d, e, f],
             inputs_time,
             step_size,
         })

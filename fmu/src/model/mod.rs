@@ -8,7 +8,7 @@ mod integrator;
 mod rigid;
 
 use psu6_equations::PoseError;
-use psu6_model::signals::{self, Table};
+use psu6_model::signals::{self, Group, Key, Kind, Role, Table};
 use psu6_model::PlatformInertia;
 
 pub use elastic::ElasticModel;
@@ -234,6 +234,87 @@ impl Model {
     /// A variable's name for messages.
     pub fn variable_name(&self, vr: u32) -> String {
         self.which().table().name(vr as usize).unwrap_or_else(|| "?".into())
+    }
+}
+
+/// The group of Real signal `vr` of `table`.
+fn real_group(table: &Table, vr: u32) -> Result<&'static Group, AccessError> {
+    match table.locate(vr as usize) {
+        None => Err(AccessError::Unknown(vr)),
+        Some((group, _)) if group.kind != Kind::Real => Err(AccessError::WrongType(vr)),
+        Some((group, _)) => Ok(group),
+    }
+}
+
+/// Whether Real signal `vr` may be set now: Ok(true) for an input, Ok(false) for a parameter.
+fn settable(table: &Table, vr: u32, settable: Settable) -> Result<bool, AccessError> {
+    match real_group(table, vr)?.role {
+        Role::Input => Ok(true),
+        Role::Parameter if settable == Settable::InputsAndParameters => Ok(false),
+        Role::Parameter | Role::Time | Role::Output | Role::State | Role::Local => Err(AccessError::NotSettable(vr)),
+    }
+}
+
+/// Boolean signal `vr` of `table`: `reachable` or `within_stroke`.
+fn boolean(table: &Table, vr: u32, reachable: bool, outside_stroke: &[bool; 6]) -> Result<bool, AccessError> {
+    match table.locate(vr as usize).map(|(group, _)| group.key) {
+        Some(Key::Reachable) => Ok(reachable),
+        Some(Key::WithinStroke) => Ok(!outside_stroke.contains(&true)),
+        Some(_) => Err(AccessError::WrongType(vr)),
+        None => Err(AccessError::Unknown(vr)),
+    }
+}
+
+/// The start of a serialized state: the format's `magic` and the rig's fingerprint.
+fn state_header(magic: &[u8], size: usize) -> Vec<u8> {
+    let mut bytes = Vec::with_capacity(size);
+    bytes.extend_from_slice(magic);
+    bytes.extend_from_slice(&psu6_equations::FINGERPRINT.to_le_bytes());
+    bytes
+}
+
+/// What follows the header of a serialized state, once its format, size and rig are checked.
+fn state_body<'a>(bytes: &'a [u8], magic: &[u8], size: usize) -> Result<&'a [u8], String> {
+    let Some(rest) = bytes.strip_prefix(magic) else {
+        return Err("not this FMU's state format (version)".into());
+    };
+    if bytes.len() != size {
+        return Err(format!("{} bytes, a state of this FMU has {size}", bytes.len()));
+    }
+    let (fingerprint, rest) = rest.split_at(16);
+    if fingerprint != psu6_equations::FINGERPRINT.to_le_bytes() {
+        return Err(format!("serialized by an FMU of another rig, not `{}`", psu6_equations::RIG_NAME));
+    }
+    Ok(rest)
+}
+
+/// `N` little-endian numbers from the front of `bytes`, and the rest: signals `first..` of
+/// `table`, or with `first` past the table numbers named `beyond`. Each must be finite but the
+/// table's inputs (which may be anything `SetReal` accepts).
+fn read_numbers<'a, const N: usize>(
+    table: &Table,
+    bytes: &'a [u8],
+    (first, beyond): (usize, &str),
+) -> Result<([f64; N], &'a [u8]), String> {
+    let inputs = table.range(Key::Pose).start..table.range(Key::Load).end;
+    let (floats, rest) = bytes.split_at(8 * N);
+    let mut numbers = [0.0; N];
+    for (offset, (v, chunk)) in numbers.iter_mut().zip(floats.chunks_exact(8)).enumerate() {
+        let index = first + offset;
+        *v = f64::from_le_bytes(chunk.try_into().expect("eight bytes"));
+        if !v.is_finite() && !inputs.contains(&index) {
+            let name = table.name(index).unwrap_or_else(|| beyond.to_string());
+            return Err(format!("{name} is {v}"));
+        }
+    }
+    Ok((numbers, rest))
+}
+
+/// Flag bytes that must be 0 or 1, as Booleans.
+fn read_flags<const N: usize>(bytes: &[u8]) -> Result<[bool; N], String> {
+    match bytes.iter().find(|&&f| f > 1) {
+        Some(flag) => Err(format!("a flag byte is {flag}, not 0 or 1")),
+        None => Ok(std::array::from_fn(|i| bytes[i] == 1)),
     }
 }
 

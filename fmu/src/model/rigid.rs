@@ -2,11 +2,14 @@
 //! generated Lagrange code. Values are addressed by their index in the rigid model's signal
 //! table (which the FMUs use as value references).
 
-use super::{check_inputs, check_platform, describe, extrapolated, track_stroke, AccessError, Settable};
+use super::{
+    boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers, real_group, state_body,
+    state_header, track_stroke, AccessError, Settable,
+};
 use nalgebra::Matrix6;
 use psu6_equations::Solution;
 use psu6_model::signals::rigid::{self, TABLE};
-use psu6_model::signals::{Key, Kind, Role};
+use psu6_model::signals::Key;
 
 /// The outputs, in table order, with what the generated code returns for them.
 const OUTPUTS: [Key; 5] =
@@ -120,26 +123,14 @@ impl RigidModel {
         check_platform(&TABLE.read(&self.values, Key::Platform))
     }
 
-    fn real_signal(vr: u32) -> Result<Role, AccessError> {
-        match TABLE.locate(vr as usize) {
-            None => Err(AccessError::Unknown(vr)),
-            Some((group, _)) if group.kind != Kind::Real => Err(AccessError::WrongType(vr)),
-            Some((group, _)) => Ok(group.role),
-        }
-    }
-
     pub fn get_real(&self, vr: u32) -> Result<f64, AccessError> {
-        Self::real_signal(vr).map(|_| self.values[vr as usize])
+        real_group(&TABLE, vr).map(|_| self.values[vr as usize])
     }
 
     pub fn set_real(&mut self, vr: u32, value: f64, settable: Settable) -> Result<(), AccessError> {
-        match Self::real_signal(vr)? {
-            // The inputs are the commanded motion at this time, extrapolated from it.
-            Role::Input => self.inputs_time = self.time(),
-            Role::Parameter if settable == Settable::InputsAndParameters => {}
-            Role::Parameter | Role::Time | Role::Output | Role::State | Role::Local => {
-                return Err(AccessError::NotSettable(vr))
-            }
+        // The inputs are the commanded motion at this time, extrapolated from it.
+        if super::settable(&TABLE, vr, settable)? {
+            self.inputs_time = self.time();
         }
         self.values[vr as usize] = value;
         self.dirty = true;
@@ -147,25 +138,16 @@ impl RigidModel {
     }
 
     pub fn get_boolean(&self, vr: u32) -> Result<bool, AccessError> {
-        match vr as usize {
-            rigid::REACHABLE => Ok(self.reachable),
-            rigid::WITHIN_STROKE => Ok(self.within_stroke()),
-            other if other < rigid::SIGNALS => Err(AccessError::WrongType(vr)),
-            _ => Err(AccessError::Unknown(vr)),
-        }
+        boolean(&TABLE, vr, self.reachable, &self.outside_stroke)
     }
 
     /// Bytes of the whole model, for serialized FMU states.
     pub fn serialize(&self) -> Vec<u8> {
-        let mut bytes = Vec::with_capacity(Self::SERIALIZED_SIZE);
-        bytes.extend_from_slice(Self::MAGIC);
-        bytes.extend_from_slice(&psu6_equations::FINGERPRINT.to_le_bytes());
-        for v in &self.values {
+        let mut bytes = state_header(Self::MAGIC, Self::SERIALIZED_SIZE);
+        for v in self.values.iter().chain([&self.inputs_time]) {
             bytes.extend_from_slice(&v.to_le_bytes());
         }
-        bytes.extend_from_slice(&self.inputs_time.to_le_bytes());
-        bytes.push(u8::from(self.reachable));
-        bytes.push(u8::from(self.dirty));
+        bytes.extend([self.reachable, self.dirty].map(u8::from));
         bytes.extend(self.outside_stroke.map(u8::from));
         bytes
     }
@@ -174,35 +156,11 @@ impl RigidModel {
     /// may be anything `SetReal` accepts), flags that are flags. The outputs are evaluated again
     /// before they are read, so a state cannot claim results its inputs do not give.
     pub fn from_bytes(bytes: &[u8]) -> Result<RigidModel, String> {
-        let Some(rest) = bytes.strip_prefix(Self::MAGIC) else {
-            return Err("not this FMU's state format (version)".into());
-        };
-        let (fingerprint, rest) = rest.split_at(16);
-        if fingerprint != psu6_equations::FINGERPRINT.to_le_bytes() {
-            return Err(format!("serialized by an FMU of another rig, not `{}`", psu6_equations::RIG_NAME));
-        }
-        if rest.len() != Self::SERIALIZED_SIZE - 32 {
-            return Err(format!("{} bytes, a state of this FMU has {}", bytes.len(), Self::SERIALIZED_SIZE));
-        }
-        let (floats, rest) = rest.split_at(8 * rigid::SIGNALS);
-        let (inputs_time, flags) = rest.split_at(8);
-        let inputs_time = f64::from_le_bytes(inputs_time.try_into().expect("eight bytes"));
-        if !inputs_time.is_finite() {
-            return Err(format!("the inputs' time is {inputs_time}"));
-        }
-        let mut values = [0.0; rigid::SIGNALS];
-        for (index, (v, chunk)) in values.iter_mut().zip(floats.chunks_exact(8)).enumerate() {
-            *v = f64::from_le_bytes(chunk.try_into().expect("eight bytes"));
-            if !v.is_finite() && !rigid::INPUTS.contains(&index) {
-                let name = TABLE.name(index).expect("a signal");
-                return Err(format!("{name} is {v}"));
-            }
-        }
-        if let Some(flag) = flags.iter().find(|&&f| f > 1) {
-            return Err(format!("a flag byte is {flag}, not 0 or 1"));
-        }
-        let outside_stroke = std::array::from_fn(|i| flags[2 + i] == 1);
-        Ok(RigidModel { values, reachable: flags[0] == 1, dirty: true, outside_stroke, inputs_time })
+        let body = state_body(bytes, Self::MAGIC, Self::SERIALIZED_SIZE)?;
+        let (values, rest) = read_numbers::<{ rigid::SIGNALS }>(&TABLE, body, (0, ""))?;
+        let ([inputs_time], flags) = read_numbers::<1>(&TABLE, rest, (rigid::SIGNALS, "the inputs' time"))?;
+        let [reachable, _, a, b, c, d, e, f] = read_flags::<8>(flags)?;
+        Ok(RigidModel { values, reachable, dirty: true, outside_stroke: [a, b, c, d, e, f], inputs_time })
     }
 
     pub const MAGIC: &'static [u8] = b"psu6-fmu-state-5";
