@@ -2,8 +2,6 @@
 //! reference integration of the numeric Newton–Euler model (psu6-model, classic Runge–Kutta
 //! at 10 µs) with the same command: the inputs at each step's start, extrapolated over it.
 
-use std::ffi::{c_char, c_int, c_void, CString};
-
 use nalgebra::Vector6;
 use psu6_model::elastic::{self, Spring};
 use psu6_model::signals::elastic::TABLE;
@@ -55,8 +53,6 @@ fn reference() -> Run {
     samples[1..].iter().map(|s| [s.response.forces, s.response.tensions, s.state.q - s.commanded.q]).collect()
 }
 
-unsafe extern "C" fn quiet2(_: *mut c_void, _: *const c_char, _: c_int, _: *const c_char, _: *const c_char) {}
-
 fn inputs_at(t: f64) -> (Vec<u32>, Vec<f64>) {
     let motion = pitch(t);
     let values = psu6_model::signals::rigid::inputs(&motion, &load());
@@ -70,13 +66,7 @@ fn outputs(read: impl Fn(Key) -> Vector6<f64>) -> [Vector6<f64>; 3] {
 /// The FMI 2 FMU at `tolerance` (None: its default).
 fn fmi2_run(tolerance: Option<f64>) -> Run {
     use crate::fmi2::*;
-    let token = CString::new(crate::model::Which::Elastic.token()).unwrap();
-    let name = CString::new("elastic").unwrap();
-    type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
-    let logger = unsafe { std::mem::transmute::<Fixed, LoggerCallback>(quiet2) };
-    let callbacks = CallbackFunctions::with_logger(logger);
-    let c = unsafe { fmi2Instantiate(name.as_ptr(), 1, token.as_ptr(), std::ptr::null(), &callbacks, 0, 0) };
-    assert!(!c.is_null());
+    let c = instantiate_quietly(crate::model::Which::Elastic, "elastic");
     let set = |t: f64| {
         let (refs, values) = inputs_at(t);
         assert_eq!(unsafe { fmi2SetReal(c, refs.as_ptr(), refs.len(), values.as_ptr()) }, 0);
@@ -144,12 +134,7 @@ fn without_damping_the_fmus_integration_balances_energy_and_work() {
     let spring = Spring { damping: 0.0, ..Spring::of(&rig).unwrap() };
     let steps = 200;
     let run = |tolerance: f64| -> f64 {
-        let token = CString::new(crate::model::Which::Elastic.token()).unwrap();
-        let name = CString::new("energy").unwrap();
-        type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
-        let logger = unsafe { std::mem::transmute::<Fixed, LoggerCallback>(quiet2) };
-        let callbacks = CallbackFunctions::with_logger(logger);
-        let c = unsafe { fmi2Instantiate(name.as_ptr(), 1, token.as_ptr(), std::ptr::null(), &callbacks, 0, 0) };
+        let c = instantiate_quietly(crate::model::Which::Elastic, "energy");
         let set = |refs: &[u32], values: &[f64]| {
             assert_eq!(unsafe { fmi2SetReal(c, refs.as_ptr(), refs.len(), values.as_ptr()) }, 0);
         };

@@ -34,6 +34,21 @@ pub struct CallbackFunctions {
     component_environment: *mut c_void,
 }
 
+/// A co-simulation instance of `which` for tests, its log discarded.
+#[cfg(test)]
+pub(crate) fn instantiate_quietly(which: crate::model::Which, name: &str) -> Component {
+    unsafe extern "C" fn quiet(_: *mut c_void, _: *const c_char, _: c_int, _: *const c_char, _: *const c_char) {}
+    // The C logger is variadic; this one takes the fixed arguments, which is all it reads.
+    type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
+    let logger = unsafe { std::mem::transmute::<Fixed, LoggerCallback>(quiet) };
+    // The instance keeps the logger and environment, not the callbacks' address.
+    let callbacks = CallbackFunctions::with_logger(logger);
+    let (name, token) = (std::ffi::CString::new(name).unwrap(), std::ffi::CString::new(which.token()).unwrap());
+    let c = unsafe { fmi2Instantiate(name.as_ptr(), 1, token.as_ptr(), std::ptr::null(), &callbacks, 0, 0) };
+    assert!(!c.is_null());
+    c
+}
+
 #[cfg(test)]
 impl CallbackFunctions {
     /// Callbacks with only a logger, for tests.

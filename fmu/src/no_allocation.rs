@@ -7,8 +7,9 @@ use std::cell::Cell;
 use std::ffi::{c_char, c_int, c_void, CString};
 use std::ptr::null_mut;
 
-use psu6_model::signals::rigid::{self, TABLE};
 use psu6_model::signals::{Kind, Role};
+
+use crate::model::Which;
 
 struct Counting;
 
@@ -35,10 +36,11 @@ fn allocations() -> usize {
     ALLOCATIONS.with(Cell::get)
 }
 
-/// Value references by role and kind.
-fn refs(role: Role, kind: Kind) -> Vec<u32> {
-    (0..rigid::SIGNALS)
-        .filter(|&i| TABLE.locate(i).is_some_and(|(g, _)| g.role == role && g.kind == kind))
+/// Value references of `which`'s model by role and kind.
+fn refs(which: Which, role: Role, kind: Kind) -> Vec<u32> {
+    let table = which.table();
+    (0..table.len())
+        .filter(|&i| table.locate(i).is_some_and(|(g, _)| g.role == role && g.kind == kind))
         .map(|i| i as u32)
         .collect()
 }
@@ -57,24 +59,21 @@ fn inputs(k: usize, out: &mut [f64]) {
     }
 }
 
-unsafe extern "C" fn quiet2(_: *mut c_void, _: *const c_char, _: c_int, _: *const c_char, _: *const c_char) {}
 unsafe extern "C" fn quiet3(_: *mut c_void, _: c_int, _: *const c_char, _: *const c_char) {}
 
-#[test]
-fn fmi2_co_simulation_steps_do_not_allocate() {
+/// 199 FMI 2 co-simulation steps of `which`'s model: set every input, doStep, get every Real
+/// output (the elastic natural frequencies, computed when read, among them) and the Booleans.
+fn fmi2_steps_do_not_allocate(which: Which) {
     use crate::fmi2::*;
-    let (name, token) = (CString::new("alloc").unwrap(), CString::new(crate::model::Which::Rigid.token()).unwrap());
-    // The C logger is variadic; this one takes the fixed arguments, which is all it reads.
-    type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
-    let logger = unsafe { std::mem::transmute::<Fixed, LoggerCallback>(quiet2) };
-    let callbacks = CallbackFunctions::with_logger(logger);
-    let c = unsafe { fmi2Instantiate(name.as_ptr(), 1, token.as_ptr(), std::ptr::null(), &callbacks, 0, 0) };
-    assert!(!c.is_null());
+    let c = instantiate_quietly(which, "alloc");
     assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), 0);
     assert_eq!(fmi2EnterInitializationMode(c), 0);
     assert_eq!(fmi2ExitInitializationMode(c), 0);
-    let (input_refs, output_refs, booleans) =
-        (refs(Role::Input, Kind::Real), refs(Role::Output, Kind::Real), refs(Role::Output, Kind::Boolean));
+    let (input_refs, output_refs, booleans) = (
+        refs(which, Role::Input, Kind::Real),
+        refs(which, Role::Output, Kind::Real),
+        refs(which, Role::Output, Kind::Boolean),
+    );
     let (mut values, mut outputs, mut flags) = (vec![0.0; input_refs.len()], vec![0.0; output_refs.len()], vec![0; 2]);
     let mut step = |k: usize| unsafe {
         inputs(k, &mut values);
@@ -94,48 +93,19 @@ fn fmi2_co_simulation_steps_do_not_allocate() {
 }
 
 #[test]
+fn fmi2_co_simulation_steps_do_not_allocate() {
+    fmi2_steps_do_not_allocate(Which::Rigid);
+}
+
+#[test]
 fn elastic_fmi2_co_simulation_steps_do_not_allocate() {
-    use crate::fmi2::*;
-    use psu6_model::signals::elastic;
-    let token = CString::new(crate::model::Which::Elastic.token()).unwrap();
-    let name = CString::new("alloc").unwrap();
-    type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
-    let logger = unsafe { std::mem::transmute::<Fixed, LoggerCallback>(quiet2) };
-    let callbacks = CallbackFunctions::with_logger(logger);
-    let c = unsafe { fmi2Instantiate(name.as_ptr(), 1, token.as_ptr(), std::ptr::null(), &callbacks, 0, 0) };
-    assert!(!c.is_null());
-    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), 0);
-    assert_eq!(fmi2EnterInitializationMode(c), 0);
-    assert_eq!(fmi2ExitInitializationMode(c), 0);
-    let input_refs: Vec<u32> = elastic::INPUTS.map(|i| i as u32).collect();
-    // Every Real output, the natural frequencies (computed when read) among them.
-    let output_refs: Vec<u32> = (0..elastic::SIGNALS)
-        .filter(|&i| elastic::TABLE.locate(i).is_some_and(|(g, _)| g.role == Role::Output && g.kind == Kind::Real))
-        .map(|i| i as u32)
-        .collect();
-    let booleans = [elastic::REACHABLE as u32, elastic::WITHIN_STROKE as u32];
-    let (mut values, mut outputs, mut flags) = (vec![0.0; input_refs.len()], vec![0.0; output_refs.len()], vec![0; 2]);
-    let mut step = |k: usize| unsafe {
-        inputs(k, &mut values);
-        assert_eq!(fmi2SetReal(c, input_refs.as_ptr(), input_refs.len(), values.as_ptr()), 0);
-        assert_eq!(fmi2DoStep(c, k as f64 * 1e-3, 1e-3, 1), 0);
-        assert_eq!(fmi2GetReal(c, output_refs.as_ptr(), output_refs.len(), outputs.as_mut_ptr()), 0);
-        assert_eq!(fmi2GetBoolean(c, booleans.as_ptr(), booleans.len(), flags.as_mut_ptr()), 0);
-    };
-    step(0);
-    let before = allocations();
-    for k in 1..200 {
-        step(k);
-    }
-    assert_eq!(allocations() - before, 0, "allocations in 199 steps");
-    assert!(outputs.iter().all(|v| v.is_finite()) && outputs.iter().any(|v| *v != 0.0) && flags == [1, 1]);
-    unsafe { fmi2FreeInstance(c) };
+    fmi2_steps_do_not_allocate(Which::Elastic);
 }
 
 #[test]
 fn fmi3_co_simulation_steps_do_not_allocate() {
     use crate::fmi3::*;
-    let (name, token) = (CString::new("alloc").unwrap(), CString::new(crate::model::Which::Rigid.token()).unwrap());
+    let (name, token) = (CString::new("alloc").unwrap(), CString::new(Which::Rigid.token()).unwrap());
     let c = unsafe {
         fmi3InstantiateCoSimulation(
             name.as_ptr(),
@@ -155,8 +125,11 @@ fn fmi3_co_simulation_steps_do_not_allocate() {
     assert!(!c.is_null());
     assert_eq!(fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), 0);
     assert_eq!(fmi3ExitInitializationMode(c), 0);
-    let (input_refs, output_refs, booleans) =
-        (refs(Role::Input, Kind::Real), refs(Role::Output, Kind::Real), refs(Role::Output, Kind::Boolean));
+    let (input_refs, output_refs, booleans) = (
+        refs(Which::Rigid, Role::Input, Kind::Real),
+        refs(Which::Rigid, Role::Output, Kind::Real),
+        refs(Which::Rigid, Role::Output, Kind::Boolean),
+    );
     let (mut values, mut outputs, mut flags) =
         (vec![0.0; input_refs.len()], vec![0.0; output_refs.len()], vec![false; 2]);
     let (mut event, mut terminate, mut early, mut last) = (false, false, false, 0.0);
