@@ -101,11 +101,14 @@ pub struct ElasticEquations {
 impl ElasticEquations {
     /// The results computed before the solve.
     pub fn first_stage(&self) -> Vec<Expr> {
-        let mut roots: Vec<Expr> =
-            (0..6).flat_map(|j| (j..6).map(move |k| (j, k))).map(|(j, k)| self.mass_matrix[j][k]).collect();
-        roots.extend(self.generalized_force);
+        let mut roots = self.acceleration_roots();
         roots.extend(self.tensions);
         roots
+    }
+
+    /// What q̈ is solved from: M's upper triangle in row order, then −R(0).
+    pub fn acceleration_roots(&self) -> Vec<Expr> {
+        upper(&self.mass_matrix).chain(self.generalized_force).collect()
     }
 }
 

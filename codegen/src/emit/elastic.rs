@@ -8,6 +8,7 @@ use psu6_model::Rig;
 use quote::{format_ident, quote};
 
 use super::guards::{Guard, GuardKind};
+use super::lower::Body;
 use super::{input_sources, named, Emitter, FunctionSpec};
 use crate::elastic::ElasticEquations;
 use crate::expr::Expr;
@@ -59,13 +60,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, pair_chains: bool) -> TokenSt
             roots: first.clone(),
         },
         |body| {
-            let rows: Vec<TokenStream> = (0..6)
-                .map(|j| {
-                    let row: Vec<Expr> = (0..6).map(|k| eq.mass_matrix[j.min(k)][j.max(k)]).collect();
-                    body.array(&row)
-                })
-                .collect();
-            let rhs = body.array(&eq.generalized_force);
+            let (mass_matrix, rhs) = mass_matrix_and_rhs(body, eq);
             let tensions = body.array(&eq.tensions);
             let mut second = TokenStream::new();
             std::mem::swap(&mut second, &mut body.tokens);
@@ -73,7 +68,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, pair_chains: bool) -> TokenSt
             let forces = body.array(&eq.forces);
             let stage_two = std::mem::replace(&mut body.tokens, second);
             quote! {
-                let mass_matrix = [#(#rows),*];
+                #mass_matrix
                 let Some(q_ddot) = solve_symmetric(&mass_matrix, &#rhs) else {
                     return Err(PoseError::SingularMassMatrix);
                 };
@@ -82,9 +77,6 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, pair_chains: bool) -> TokenSt
             }
         },
     );
-    let mut acceleration_roots: Vec<Expr> =
-        (0..6).flat_map(|j| (j..6).map(move |k| (j, k))).map(|(j, k)| eq.mass_matrix[j][k]).collect();
-    acceleration_roots.extend(eq.generalized_force);
     let acceleration = emitter.function(
         &FunctionSpec {
             signature: quote!(fn elastic_acceleration(
@@ -96,18 +88,12 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, pair_chains: bool) -> TokenSt
                 spring: &[f64; 2],
             ) -> Result<[f64; 6], PoseError>),
             doc: " The actual acceleration q̈ alone, as `elastic_evaluate` computes it (for integrators: neither the slider forces nor the tensions).",
-            roots: acceleration_roots,
+            roots: eq.acceleration_roots(),
         },
         |body| {
-            let rows: Vec<TokenStream> = (0..6)
-                .map(|j| {
-                    let row: Vec<Expr> = (0..6).map(|k| eq.mass_matrix[j.min(k)][j.max(k)]).collect();
-                    body.array(&row)
-                })
-                .collect();
-            let rhs = body.array(&eq.generalized_force);
+            let (mass_matrix, rhs) = mass_matrix_and_rhs(body, eq);
             quote! {
-                let mass_matrix = [#(#rows),*];
+                #mass_matrix
                 solve_symmetric(&mass_matrix, &#rhs).ok_or(PoseError::SingularMassMatrix)
             }
         },
@@ -129,4 +115,15 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, pair_chains: bool) -> TokenSt
         #acceleration
         #gradients_fn
     }
+}
+
+/// `let mass_matrix = [...];` (the upper triangle mirrored) and the right-hand side −R(0).
+fn mass_matrix_and_rhs(body: &mut Body, eq: &ElasticEquations) -> (TokenStream, TokenStream) {
+    let rows: Vec<TokenStream> = (0..6)
+        .map(|j| {
+            let row: Vec<Expr> = (0..6).map(|k| eq.mass_matrix[j.min(k)][j.max(k)]).collect();
+            body.array(&row)
+        })
+        .collect();
+    (quote!(let mass_matrix = [#(#rows),*];), body.array(&eq.generalized_force))
 }
