@@ -423,10 +423,36 @@ const fn group(
     Group { key, members, role, kind: Kind::Real, quantity, description, depends_on }
 }
 
+/// The slider forces, depending on `depends_on`: the same signals in every model.
+const fn slider_force_group(depends_on: &'static [Key]) -> Group {
+    group(
+        Key::SliderForce,
+        Members::Chains { prefix: "F", suffix: "" },
+        Role::Output,
+        Quantity::Force,
+        "actuator force on slider {} along its rail direction",
+        depends_on,
+    )
+}
+
+/// `within_stroke`: the same signal in every model.
+const WITHIN_STROKE_GROUP: Group = Group {
+    key: Key::WithinStroke,
+    members: Members::One("within_stroke"),
+    role: Role::Output,
+    kind: Kind::Boolean,
+    quantity: Quantity::Dimensionless,
+    description: "false while a slider is outside the stroke of its geometry file (logged once per excursion)",
+    depends_on: &[Key::Pose],
+};
+
 /// The rigid model: inputs the platform's pose, rates, accelerations and the load; outputs the
 /// slider motion and driving forces; parameters the platform's inertial values.
 pub mod rigid {
-    use super::{group, positive, real, Group, Key, Kind, Listed, Members, Quantity, Role, Table};
+    use super::{
+        group, positive, real, slider_force_group, Group, Key, Kind, Listed, Members, Quantity, Role, Table,
+        WITHIN_STROKE_GROUP,
+    };
 
     const MOTION: &[Key] = &[Key::Pose, Key::PoseRate, Key::PoseAcceleration];
     const EVERYTHING: &[Key] =
@@ -507,14 +533,7 @@ pub mod rigid {
             "slider {} acceleration",
             MOTION,
         ),
-        group(
-            Key::SliderForce,
-            Members::Chains { prefix: "F", suffix: "" },
-            Role::Output,
-            Quantity::Force,
-            "actuator force on slider {} along its rail direction",
-            EVERYTHING,
-        ),
+        slider_force_group(EVERYTHING),
         group(
             Key::JacobianCondition,
             Members::One("jacobian_condition"),
@@ -533,15 +552,7 @@ pub mod rigid {
                 "false when the inputs have no valid solution; the Real outputs then hold their last valid values",
             depends_on: EVERYTHING,
         },
-        Group {
-            key: Key::WithinStroke,
-            members: Members::One("within_stroke"),
-            role: Role::Output,
-            kind: Kind::Boolean,
-            quantity: Quantity::Dimensionless,
-            description: "false while a slider is outside the stroke of its geometry file (logged once per excursion)",
-            depends_on: &[Key::Pose],
-        },
+        WITHIN_STROKE_GROUP,
         PLATFORM_GROUP,
         group(
             Key::MaxJacobianCondition,
@@ -624,7 +635,10 @@ pub mod rigid {
 /// pose and its rate; outputs the slider forces, the commanded slider positions, the pose
 /// error, the strut tensions and the natural frequencies.
 pub mod elastic {
-    use super::{group, positive, rigid, Group, Key, Kind, Listed, Members, Quantity, Role, Table};
+    use super::{
+        group, positive, rigid, slider_force_group, Group, Key, Kind, Listed, Members, Quantity, Role, Table,
+        WITHIN_STROKE_GROUP,
+    };
 
     const STATE: &[Key] = &[Key::ActualPose, Key::ActualPoseRate];
     const EVERYTHING: &[Key] = &[
@@ -669,14 +683,7 @@ pub mod elastic {
             "commanded slider {} position along its rail (rigid inverse kinematics of the commanded pose)",
             &[Key::Pose],
         ),
-        group(
-            Key::SliderForce,
-            Members::Chains { prefix: "F", suffix: "" },
-            Role::Output,
-            Quantity::Force,
-            "actuator force on slider {} along its rail direction",
-            EVERYTHING,
-        ),
+        slider_force_group(EVERYTHING),
         group(
             Key::PoseError,
             Members::Pose { prefix: "pose_error_", suffix: "" },
@@ -711,15 +718,7 @@ pub mod elastic {
                 "false when the inputs or the state have no valid solution; the Real outputs then hold their last valid values",
             depends_on: EVERYTHING,
         },
-        Group {
-            key: Key::WithinStroke,
-            members: Members::One("within_stroke"),
-            role: Role::Output,
-            kind: Kind::Boolean,
-            quantity: Quantity::Dimensionless,
-            description: "false while a slider is outside the stroke of its geometry file (logged once per excursion)",
-            depends_on: &[Key::Pose],
-        },
+        WITHIN_STROKE_GROUP,
         group(
             Key::ActualPose,
             Members::Pose { prefix: "actual_", suffix: "" },
