@@ -31,6 +31,9 @@ pub struct ElasticModel {
     dirty: bool,
     /// The natural frequencies are those of the current state (computed when read).
     frequencies_current: bool,
+    /// The mass matrix of the last valid evaluation, for the natural frequencies (not part of
+    /// a serialized state: a deserialized one is evaluated again before it is read).
+    mass_matrix: [[f64; 6]; 6],
     /// Initialization is over: the states are the model's own (before, they follow the
     /// quasi-static start of the inputs).
     started: bool,
@@ -52,6 +55,7 @@ impl Default for ElasticModel {
             outside_stroke: [false; 6],
             dirty: true,
             frequencies_current: false,
+            mass_matrix: [[0.0; 6]; 6],
             started: false,
             inputs_time: 0.0,
             step_size: 0.0,
@@ -219,6 +223,7 @@ impl ElasticModel {
         for (key, group) in groups {
             TABLE.write(&mut self.values, key, group);
         }
+        self.mass_matrix = solution.mass_matrix;
         self.frequencies_current = false;
         self.reachable = true;
         let time = self.time();
@@ -226,19 +231,16 @@ impl ElasticModel {
     }
 
     /// √eig(M⁻¹·K_e)/2π at the current state, into the outputs.
+    /// From the last evaluation's mass matrix and slider positions: nothing is evaluated twice.
     fn update_frequencies(&mut self) {
-        if self.frequencies_current || !self.reachable {
+        if self.frequencies_current || !self.reachable || self.dirty {
             return;
         }
-        let command = self.command();
-        let (q, q_dot) = self.state();
-        let Ok(sliders) = command.sliders() else { return };
-        let (Ok(solution), Ok(gradients)) =
-            (self.solve(&q, &q_dot, &sliders), psu6_equations::strut_length_gradients(&q, &sliders))
-        else {
-            return;
-        };
-        let mass = Matrix6::from_fn(|i, j| solution.mass_matrix[i][j]);
+        let (q, _) = self.state();
+        let sliders =
+            SliderMotion { s: TABLE.read(&self.values, Key::SliderPosition), s_dot: [0.0; 6], s_ddot: [0.0; 6] };
+        let Ok(gradients) = psu6_equations::strut_length_gradients(&q, &sliders) else { return };
+        let mass = Matrix6::from_fn(|i, j| self.mass_matrix[i][j]);
         let g = Matrix6::from_fn(|i, j| gradients[i][j]);
         let stiffness = self.values[elastic::SPRING_PARAMETERS.start] * g.transpose() * g;
         if let Ok(frequencies) = psu6_model::elastic::generalized_frequencies(&mass, &stiffness) {
@@ -407,6 +409,7 @@ impl ElasticModel {
             dirty: true,
             started,
             frequencies_current: false,
+            mass_matrix: [[0.0; 6]; 6],
             outside_stroke: [a, b, c, d, e, f],
             inputs_time,
             step_size,
