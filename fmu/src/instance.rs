@@ -201,13 +201,10 @@ impl<L: Logger> Instance<L> {
             (Err(name), _) | (_, Err(name)) => return self.error(&format!("{function}: {name} is NULL")),
         };
         let status = if refs.iter().any(|&r| self.model.is_output(r)) { self.evaluate(function) } else { Status::Ok };
-        for (&r, v) in refs.iter().zip(out.iter_mut()) {
-            match self.model.get_real(r) {
-                Ok(x) => *v = x,
-                Err(e) => return self.error(&format!("{function}: {e}")),
-            }
+        match self.model.get_reals(refs, out) {
+            Ok(()) => status,
+            Err(e) => self.error(&format!("{function}: {e}")),
         }
-        status
     }
 
     /// `*SetReal` / `fmi3SetFloat64`: parameters only before initialization is done.
@@ -221,13 +218,13 @@ impl<L: Logger> Instance<L> {
         } else {
             Settable::Inputs
         };
-        for (&r, &v) in refs.iter().zip(values) {
-            if let Err(e) = self.model.set_real(r, v, settable) {
+        match self.model.set_reals(refs, values, settable) {
+            Ok(()) => Status::Ok,
+            Err((r, e)) => {
                 let name = self.model.variable_name(r);
-                return self.error(&format!("{function}: {e} ({name}) in {}", state::name(self.state)));
+                self.error(&format!("{function}: {e} ({name}) in {}", state::name(self.state)))
             }
         }
-        Status::Ok
     }
 
     /// `*GetBoolean`: `store(i, value)` writes in the version's Boolean type.

@@ -267,8 +267,19 @@ pub struct Signal {
 #[derive(Clone, Copy, Debug)]
 pub struct Table(pub &'static [Group]);
 
+/// What code running a model needs of one signal, held per index so that a look-up by value
+/// reference is one array access, not a search of the groups.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Access {
+    pub key: Key,
+    pub role: Role,
+    pub kind: Kind,
+}
+
 impl Table {
     /// The indices of group `key`. Panics (at compile time in a `const`) if the table has none.
+    /// Inlined so that a constant table and key fold to a constant range.
+    #[inline(always)]
     pub const fn range(&self, key: Key) -> Range<usize> {
         let mut start = 0;
         let mut g = 0;
@@ -281,6 +292,25 @@ impl Table {
             g += 1;
         }
         panic!("the table has no such group")
+    }
+
+    /// Every signal's [`Access`] by index; `N` is the table's length (checked at compile time
+    /// in a `const`).
+    pub const fn access<const N: usize>(&self) -> [Access; N] {
+        assert!(N == self.len(), "N is the table's length");
+        let mut access = [Access { key: Key::Time, role: Role::Time, kind: Kind::Real }; N];
+        let (mut g, mut index) = (0, 0);
+        while g < self.0.len() {
+            let group = &self.0[g];
+            let mut member = 0;
+            while member < group.members.len() {
+                access[index] = Access { key: group.key, role: group.role, kind: group.kind };
+                index += 1;
+                member += 1;
+            }
+            g += 1;
+        }
+        access
     }
 
     /// The index of a single-member group.
@@ -362,11 +392,13 @@ impl Table {
     }
 
     /// Group `key` out of `values`, an array indexed by signal.
+    #[inline(always)]
     pub fn read<const N: usize>(&self, values: &[f64], key: Key) -> [f64; N] {
         values[self.range(key)].try_into().expect("N is the group's size")
     }
 
     /// Writes group `key` into `values`, an array indexed by signal.
+    #[inline(always)]
     pub fn write(&self, values: &mut [f64], key: Key, group: &[f64]) {
         values[self.range(key)].copy_from_slice(group);
     }
@@ -374,6 +406,10 @@ impl Table {
     /// The name and value of the first non-finite value of `groups` (each a group's values in
     /// member order), for messages about overflowing results.
     pub fn first_non_finite(&self, groups: &[(Key, &[f64])]) -> Option<(String, f64)> {
+        // One pass without an early exit first (it vectorizes): the usual case costs no search.
+        if groups.iter().all(|(_, values)| values.iter().fold(true, |finite, v| finite & v.is_finite())) {
+            return None;
+        }
         groups.iter().find_map(|&(key, values)| {
             let k = values.iter().position(|v| !v.is_finite())?;
             Some((self.name(self.range(key).start + k).expect("a member of the group"), values[k]))
@@ -577,6 +613,7 @@ pub mod rigid {
     pub const WITHIN_STROKE: usize = TABLE.index(Key::WithinStroke);
     pub const PLATFORM_PARAMETERS: std::ops::Range<usize> = TABLE.range(Key::Platform);
     pub const MAX_JACOBIAN_CONDITION: usize = TABLE.index(Key::MaxJacobianCondition);
+    pub const JACOBIAN_CONDITION: usize = TABLE.index(Key::JacobianCondition);
     pub const SIGNALS: usize = TABLE.len();
 
     /// The number of inputs.

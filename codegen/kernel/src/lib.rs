@@ -1,8 +1,10 @@
 //! psu6-kernel: the fixed, hand-written part of the generated equations. The generator
 //! (psu6-codegen) emits only what follows from a geometry; everything else it calls lives here,
 //! where it is linted and tested like any other code: the results and errors of the generated
-//! functions, [`Pair`] (two chains computed side by side) and the 6×6 solve.
+//! functions, [`Pair`] (two chains computed side by side), the 6×6 solves and the Jacobian's
+//! condition number.
 
+pub mod condition;
 mod pair;
 mod solve;
 mod symmetric;
@@ -70,6 +72,8 @@ pub struct Solution {
     pub s_dot: [f64; 6],
     pub s_ddot: [f64; 6],
     pub jacobian: [[f64; 6]; 6],
+    /// |det J|, from the pivots of the solve for the forces.
+    pub determinant: f64,
     pub forces: [f64; 6],
 }
 

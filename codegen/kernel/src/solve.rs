@@ -30,11 +30,12 @@ impl Real for f64 {
     }
 }
 
-/// Solves Jᵀ·x = b; None if J is singular: a pivot at most 1e-12 of the largest (each pivot is
-/// its column's largest entry left). No early exit: a zero pivot only yields non-finite values,
+/// Solves Jᵀ·x = b, and gives |det J| (the pivots' product, for a cheap bound on the condition
+/// number); None if J is singular: a pivot at most 1e-12 of the largest (each pivot is its
+/// column's largest entry left). No early exit: a zero pivot only yields non-finite values,
 /// which the one final check discards, so the elimination has no data-dependent exits.
 #[inline(always)]
-pub fn solve_transposed<T: Real>(jacobian: &[[T; 6]; 6], b: &[T; 6]) -> Option<[T; 6]> {
+pub fn solve_transposed<T: Real>(jacobian: &[[T; 6]; 6], b: &[T; 6]) -> Option<([T; 6], T)> {
     // Row i of the augmented matrix [Jᵀ | b].
     let mut rows: [[T; 7]; 6] =
         core::array::from_fn(|i| core::array::from_fn(|j| if j < 6 { jacobian[j][i] } else { b[i] }));
@@ -63,7 +64,8 @@ pub fn solve_transposed<T: Real>(jacobian: &[[T; 6]; 6], b: &[T; 6]) -> Option<[
     if !(0..6).all(|k| magnitude(k) > tolerance) {
         return None;
     }
-    Some(x)
+    let determinant = (magnitude(0) * magnitude(1)) * (magnitude(2) * magnitude(3)) * (magnitude(4) * magnitude(5));
+    Some((x, determinant))
 }
 
 /// Column `K`: the largest remaining entry to the pivot row `K`, then eliminated from the rows
@@ -116,7 +118,9 @@ mod tests {
         });
         let x_true = [1.0, -2.0, 3.0, -4.0, 5.0, -6.0];
         let b = transpose_times(&j, &x_true);
-        let x = solve_transposed(&j, &b).expect("regular");
+        let (x, determinant) = solve_transposed(&j, &b).expect("regular");
+        // The pivots' product is |det J|: here 2·3·4·5·6·7 nearly (the 0.1 entries perturb it).
+        assert!((determinant / 5040.0 - 1.0).abs() < 0.2, "{determinant}");
         for (a, e) in x.iter().zip(x_true) {
             assert!((a - e).abs() < 1e-12, "{x:?}");
         }

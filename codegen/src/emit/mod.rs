@@ -203,10 +203,10 @@ pub fn emit(rig: &Rig, eq: &Equations, elastic: &ElasticEquations, pairing: &Pai
             let q = body.array(&eq.generalized_force);
             quote! {
                 let jacobian = #j;
-                let Some(forces) = solve_transposed(&jacobian, &#q) else {
+                let Some((forces, determinant)) = solve_transposed(&jacobian, &#q) else {
                     return Err(PoseError::SingularJacobian);
                 };
-                Ok(Solution { s: #a, s_dot: #b, s_ddot: #c, jacobian, forces })
+                Ok(Solution { s: #a, s_dot: #b, s_ddot: #c, jacobian, determinant, forces })
             }
         },
     );

@@ -293,11 +293,11 @@ pub fn run_elastic(samples: &Samples) -> Result<Vec<ElasticRow>, String> {
     let mut model = Model::new(Which::Elastic);
     let read = |model: &mut Model, key: Key| -> Result<[f64; 6], String> {
         let mut values = [0.0; 6];
-        for (value, vr) in values.iter_mut().zip(elastic::TABLE.range(key)) {
-            *value = model.get_real(vr as u32).map_err(|e| e.to_string())?;
-        }
+        let refs: Vec<u32> = elastic::TABLE.range(key).map(|vr| vr as u32).collect();
+        model.get_reals(&refs, &mut values).map_err(|e| e.to_string())?;
         Ok(values)
     };
+    let input_refs: Vec<u32> = elastic::INPUTS.map(|vr| vr as u32).collect();
     let mut rows = Vec::with_capacity(samples.time.len());
     for (k, ((t, u), rigid)) in samples.time.iter().zip(&samples.inputs).zip(rigid_rows).enumerate() {
         let at = |e: &dyn std::fmt::Display| format!("elastic model, t = {}: {e}", psu6_model::display_time(*t));
@@ -306,9 +306,7 @@ pub fn run_elastic(samples: &Samples) -> Result<Vec<ElasticRow>, String> {
         } else {
             model.step_to(*t).map_err(|e| at(&e))?;
         }
-        for (vr, value) in elastic::INPUTS.zip(u) {
-            model.set_real(vr as u32, *value, Settable::InputsAndParameters).map_err(|e| at(&e))?;
-        }
+        model.set_reals(&input_refs, u, Settable::InputsAndParameters).map_err(|(_, e)| at(&e))?;
         if k == 0 {
             model.check_parameters().map_err(|e| at(&e))?;
             model.initialize().map_err(|e| at(&e))?;

@@ -6,11 +6,11 @@
 use nalgebra::{Matrix6, Vector6};
 use psu6_equations::{ElasticSolution, SliderMotion};
 use psu6_model::signals::elastic::{self, TABLE};
-use psu6_model::signals::Key;
+use psu6_model::signals::{Access, Key};
 
 use super::integrator::{self, Stop};
 use super::{
-    boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers, real_group, state_body,
+    boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers, real_signal, state_body,
     state_header, track_stroke, AccessError, Settable,
 };
 
@@ -361,25 +361,22 @@ impl ElasticModel {
         check_platform(&TABLE.read(&self.values, Key::Platform))
     }
 
+    #[inline]
     pub fn get_real(&mut self, vr: u32) -> Result<f64, AccessError> {
-        if real_group(&TABLE, vr)?.key == Key::NaturalFrequency {
+        if real_signal(&Self::ACCESS, vr)?.key == Key::NaturalFrequency {
             self.update_frequencies();
         }
         Ok(self.values[vr as usize])
     }
 
-    pub fn set_real(&mut self, vr: u32, value: f64, settable: Settable) -> Result<(), AccessError> {
-        // The inputs are the commanded motion at this time, extrapolated from it.
-        if super::settable(&TABLE, vr, settable)? {
-            self.inputs_time = self.time();
-        }
-        self.values[vr as usize] = value;
-        self.dirty = true;
-        Ok(())
+    pub fn set_reals(&mut self, refs: &[u32], values: &[f64], settable: Settable) -> Result<(), (u32, AccessError)> {
+        self.dirty |= !refs.is_empty();
+        let time = self.time();
+        super::write_reals((&mut self.values, &Self::ACCESS), (refs, values), settable, (&mut self.inputs_time, time))
     }
 
     pub fn get_boolean(&self, vr: u32) -> Result<bool, AccessError> {
-        boolean(&TABLE, vr, self.reachable, &self.outside_stroke)
+        boolean(&Self::ACCESS, vr, self.reachable, &self.outside_stroke)
     }
 
     /// Bytes of the whole model, for serialized FMU states.
@@ -417,6 +414,9 @@ impl ElasticModel {
     }
 
     const MAGIC: &'static [u8] = b"psu6-elastic-s-1";
+
+    /// Each signal's role and type by value reference.
+    pub const ACCESS: [Access; elastic::SIGNALS] = TABLE.access();
     /// Magic, rig fingerprint, values, inputs' time, step size, flags (reachable, dirty, started, six
     /// outside-stroke).
     pub const SERIALIZED_SIZE: usize = 16 + 16 + 8 * (elastic::SIGNALS + 2) + 3 + 6;

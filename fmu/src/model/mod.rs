@@ -8,7 +8,7 @@ mod integrator;
 mod rigid;
 
 use psu6_equations::PoseError;
-use psu6_model::signals::{self, Group, Key, Kind, Role, Table};
+use psu6_model::signals::{self, Access, Key, Kind, Role, Table};
 use psu6_model::PlatformInertia;
 
 pub use elastic::ElasticModel;
@@ -157,18 +157,26 @@ impl Model {
 
     /// Whether reading `vr` needs the outputs up to date.
     pub fn is_output(&self, vr: u32) -> bool {
-        let table = self.which().table();
-        table
-            .locate(vr as usize)
-            .is_some_and(|(group, _)| matches!(group.role, signals::Role::Output | signals::Role::Local))
+        let access = match self {
+            Model::Rigid(_) => &RigidModel::ACCESS[..],
+            Model::Elastic(_) => &ElasticModel::ACCESS[..],
+        };
+        access.get(vr as usize).is_some_and(|a| matches!(a.role, Role::Output | Role::Local))
     }
 
-    pub fn get_real(&mut self, vr: u32) -> Result<f64, AccessError> {
-        either!(self, m => m.get_real(vr))
+    /// Reads `refs` into `out` (the model chosen once for all of them).
+    pub fn get_reals(&mut self, refs: &[u32], out: &mut [f64]) -> Result<(), AccessError> {
+        either!(self, m => {
+            for (&vr, v) in refs.iter().zip(out) {
+                *v = m.get_real(vr)?;
+            }
+            Ok(())
+        })
     }
 
-    pub fn set_real(&mut self, vr: u32, value: f64, settable: Settable) -> Result<(), AccessError> {
-        either!(self, m => m.set_real(vr, value, settable))
+    /// Writes `values` to `refs`; Err names the first that cannot be set (those before it are).
+    pub fn set_reals(&mut self, refs: &[u32], values: &[f64], settable: Settable) -> Result<(), (u32, AccessError)> {
+        either!(self, m => m.set_reals(refs, values, settable))
     }
 
     pub fn get_boolean(&self, vr: u32) -> Result<bool, AccessError> {
@@ -237,27 +245,50 @@ impl Model {
     }
 }
 
-/// The group of Real signal `vr` of `table`.
-fn real_group(table: &Table, vr: u32) -> Result<&'static Group, AccessError> {
-    match table.locate(vr as usize) {
+/// Real signal `vr` of a model whose signals are `access`.
+fn real_signal(access: &[Access], vr: u32) -> Result<Access, AccessError> {
+    match access.get(vr as usize) {
         None => Err(AccessError::Unknown(vr)),
-        Some((group, _)) if group.kind != Kind::Real => Err(AccessError::WrongType(vr)),
-        Some((group, _)) => Ok(group),
+        Some(signal) if signal.kind != Kind::Real => Err(AccessError::WrongType(vr)),
+        Some(&signal) => Ok(signal),
     }
 }
 
 /// Whether Real signal `vr` may be set now: Ok(true) for an input, Ok(false) for a parameter.
-fn settable(table: &Table, vr: u32, settable: Settable) -> Result<bool, AccessError> {
-    match real_group(table, vr)?.role {
+fn settable(access: &[Access], vr: u32, settable: Settable) -> Result<bool, AccessError> {
+    match real_signal(access, vr)?.role {
         Role::Input => Ok(true),
         Role::Parameter if settable == Settable::InputsAndParameters => Ok(false),
         Role::Parameter | Role::Time | Role::Output | Role::State | Role::Local => Err(AccessError::NotSettable(vr)),
     }
 }
 
-/// Boolean signal `vr` of `table`: `reachable` or `within_stroke`.
-fn boolean(table: &Table, vr: u32, reachable: bool, outside_stroke: &[bool; 6]) -> Result<bool, AccessError> {
-    match table.locate(vr as usize).map(|(group, _)| group.key) {
+/// Writes `new` to `refs` of a model whose signals are `access`. Setting an input makes `time`
+/// the inputs' time (they are the commanded motion at it, extrapolated from then). Err names
+/// the first that cannot be set; those before it are written.
+#[inline(always)]
+fn write_reals(
+    (values, access): (&mut [f64], &[Access]),
+    (refs, new): (&[u32], &[f64]),
+    settable: Settable,
+    (inputs_time, time): (&mut f64, f64),
+) -> Result<(), (u32, AccessError)> {
+    for (&vr, &value) in refs.iter().zip(new) {
+        match access.get(vr as usize) {
+            // The common case first: an input (Real, settable in every state).
+            Some(signal) if signal.role == Role::Input => *inputs_time = time,
+            _ => {
+                self::settable(access, vr, settable).map_err(|e| (vr, e))?;
+            }
+        }
+        values[vr as usize] = value;
+    }
+    Ok(())
+}
+
+/// Boolean signal `vr` of a model whose signals are `access`: `reachable` or `within_stroke`.
+fn boolean(access: &[Access], vr: u32, reachable: bool, outside_stroke: &[bool; 6]) -> Result<bool, AccessError> {
+    match access.get(vr as usize).map(|signal| signal.key) {
         Some(Key::Reachable) => Ok(reachable),
         Some(Key::WithinStroke) => Ok(!outside_stroke.contains(&true)),
         Some(_) => Err(AccessError::WrongType(vr)),
@@ -337,10 +368,20 @@ fn extrapolated(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6], lead: f64) ->
     )
 }
 
+/// Whether every value is finite: one pass without an early exit, so that it vectorizes.
+#[inline(always)]
+pub(crate) fn all_finite(values: &[f64]) -> bool {
+    values.iter().fold(true, |finite, v| finite & v.is_finite())
+}
+
 /// The first non-finite input named, before the motion is extrapolated (which would spread a
-/// NaN rate into the pose and name the pose).
+/// NaN rate into the pose and name the pose). Inlined, so that the table's ranges are constants.
+#[inline(always)]
 fn check_inputs(table: &Table, values: &[f64]) -> Result<(), String> {
     use signals::Key;
+    if all_finite(&values[table.range(Key::Pose).start..table.range(Key::Load).end]) {
+        return Ok(());
+    }
     let groups =
         [Key::Pose, Key::PoseRate, Key::PoseAcceleration, Key::Load].map(|key| (key, &values[table.range(key)]));
     match table.first_non_finite(&groups) {
@@ -351,21 +392,26 @@ fn check_inputs(table: &Table, values: &[f64]) -> Result<(), String> {
 
 /// Updates which sliders are outside their stroke; a notice for those that just left it.
 fn track_stroke(outside_stroke: &mut [bool; 6], time: f64, s: &[f64; 6]) -> Option<String> {
-    let mut notice: Option<String> = None;
-    for (i, (&s, stroke)) in s.iter().zip(psu6_equations::STROKES).enumerate() {
-        let Some([low, high]) = stroke else { continue };
-        let beyond = psu6_model::geometry::stroke_excess([low, high], s);
-        let outside = beyond > 0.0;
-        if outside && !outside_stroke[i] {
-            let text = notice.get_or_insert_with(|| format!("at t = {}:", psu6_model::display_time(time)));
+    let strokes = psu6_equations::STROKES;
+    let excess: [f64; 6] =
+        std::array::from_fn(|i| strokes[i].map_or(0.0, |stroke| psu6_model::geometry::stroke_excess(stroke, s[i])));
+    let outside = excess.map(|beyond| beyond > 0.0);
+    let left = std::mem::replace(outside_stroke, outside);
+    // The usual case, no slider just left its stroke, builds no text.
+    if !(0..6).any(|i| outside[i] && !left[i]) {
+        return None;
+    }
+    let mut text = format!("at t = {}:", psu6_model::display_time(time));
+    for (i, stroke) in strokes.iter().enumerate() {
+        if let (Some([low, high]), true, false) = (stroke, outside[i], left[i]) {
+            let (slider, beyond, s) = (i + 1, excess[i], s[i]);
             let _ = std::fmt::Write::write_fmt(
-                text,
-                format_args!(" slider {} is {beyond:.6} m outside its stroke [{low}, {high}] m (s = {s:.6} m);", i + 1),
+                &mut text,
+                format_args!(" slider {slider} is {beyond:.6} m outside its stroke [{low}, {high}] m (s = {s:.6} m);"),
             );
         }
-        outside_stroke[i] = outside;
     }
-    notice.map(|text| format!("{} within_stroke is false", text))
+    Some(format!("{text} within_stroke is false"))
 }
 
 /// The platform parameters' plausibility, naming the parameters.

@@ -3,17 +3,18 @@
 //! table (which the FMUs use as value references).
 
 use super::{
-    boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers, real_group, state_body,
+    boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers, real_signal, state_body,
     state_header, track_stroke, AccessError, Settable,
 };
 use nalgebra::Matrix6;
+use psu6_equations::kernel::condition;
 use psu6_equations::Solution;
 use psu6_model::signals::rigid::{self, TABLE};
-use psu6_model::signals::Key;
+use psu6_model::signals::{Access, Key};
 
-/// The outputs, in table order, with what the generated code returns for them.
-const OUTPUTS: [Key; 5] =
-    [Key::SliderPosition, Key::SliderVelocity, Key::SliderAcceleration, Key::SliderForce, Key::JacobianCondition];
+/// The outputs the generated code returns, in table order (`jacobian_condition` comes from the
+/// Jacobian when it is read).
+const OUTPUTS: [Key; 4] = [Key::SliderPosition, Key::SliderVelocity, Key::SliderAcceleration, Key::SliderForce];
 
 /// The whole state of one instance's rigid model (copied for FMU states).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,6 +25,10 @@ pub struct RigidModel {
     reachable: bool,
     /// Which sliders were outside their stroke at the last valid evaluation.
     outside_stroke: [bool; 6],
+    /// The Jacobian of the last valid evaluation, and whether `values` holds its condition
+    /// number yet (it is computed when read, or when the cheap bound cannot clear the pose).
+    jacobian: [[f64; 6]; 6],
+    condition_known: bool,
     /// Inputs or parameters changed since the last evaluation.
     dirty: bool,
     /// When the inputs were last set: the outputs are those of the commanded motion
@@ -37,12 +42,24 @@ impl Default for RigidModel {
         let mut values = [0.0; rigid::SIGNALS];
         TABLE.write(&mut values, Key::Platform, &psu6_equations::PLATFORM_DEFAULT);
         values[rigid::MAX_JACOBIAN_CONDITION] = psu6_model::kinematics::DEFAULT_MAX_JACOBIAN_CONDITION;
-        RigidModel { values, reachable: false, outside_stroke: [false; 6], dirty: true, inputs_time: 0.0 }
+        RigidModel {
+            values,
+            reachable: false,
+            outside_stroke: [false; 6],
+            // Before a valid evaluation the output reads 0, like the others.
+            jacobian: [[0.0; 6]; 6],
+            condition_known: true,
+            dirty: true,
+            inputs_time: 0.0,
+        }
     }
 }
 
+/// The exact 2-norm condition number: the kernel's certified method, or an SVD where it finds
+/// no certificate (top singular values too close to separate cheaply).
 fn condition_number(jacobian: &[[f64; 6]; 6]) -> f64 {
-    psu6_model::kinematics::condition_number(&Matrix6::from_fn(|i, j| jacobian[i][j]))
+    condition::condition_number(jacobian)
+        .unwrap_or_else(|| psu6_model::kinematics::condition_number(&Matrix6::from_fn(|i, j| jacobian[i][j])))
 }
 
 impl RigidModel {
@@ -86,32 +103,45 @@ impl RigidModel {
         self.dirty = false;
         self.reachable = false;
         check_inputs(&TABLE, &self.values)?;
-        let [q, q_dot, q_ddot, load] =
-            [Key::Pose, Key::PoseRate, Key::PoseAcceleration, Key::Load].map(|key| TABLE.read(&self.values, key));
-        let (q, q_dot) = extrapolated(&q, &q_dot, &q_ddot, self.time() - self.inputs_time);
-        let platform = TABLE.read(&self.values, Key::Platform);
-        let Solution { s, s_dot, s_ddot, jacobian, forces } =
-            psu6_equations::evaluate(&q, &q_dot, &q_ddot, &load, &platform).map_err(|e| describe(&e))?;
-        let condition = [condition_number(&jacobian)];
+        // Borrowed where they are, not copied: this is the step's hot path.
+        let group = |key| -> &[f64; 6] { self.values[TABLE.range(key)].first_chunk().expect("six members") };
+        let (q, q_dot, q_ddot, load) =
+            (group(Key::Pose), group(Key::PoseRate), group(Key::PoseAcceleration), group(Key::Load));
+        let (q, q_dot) = extrapolated(q, q_dot, q_ddot, self.time() - self.inputs_time);
+        let platform: &[f64; 10] = self.values[TABLE.range(Key::Platform)].first_chunk().expect("ten members");
+        let result = psu6_equations::evaluate(&q, &q_dot, q_ddot, load, platform);
+        let Solution { s, s_dot, s_ddot, jacobian, determinant, forces } = match &result {
+            Ok(solution) => solution,
+            Err(e) => return Err(describe(e)),
+        };
+        let determinant = *determinant;
+        // The exact condition number only where the bound cannot clear the pose.
         let largest = self.values[rigid::MAX_JACOBIAN_CONDITION];
-        if condition[0].is_nan() || condition[0] > largest {
+        let condition =
+            (condition::condition_bound(jacobian, determinant) > largest).then(|| condition_number(jacobian));
+        if let Some(condition) = condition.filter(|c| c.is_nan() || *c > largest) {
             return Err(format!(
-                "the Jacobian condition number {:.4e} exceeds max_jacobian_condition = {largest:e}: the pose is too near a singularity",
-                condition[0]
+                "the Jacobian condition number {condition:.4e} exceeds max_jacobian_condition = {largest:e}: the pose is too near a singularity"
             ));
         }
-        let outputs: [&[f64]; 5] = [&s, &s_dot, &s_ddot, &forces, &condition];
+        let outputs = [s, s_dot, s_ddot, forces];
         // Finite inputs can still overflow (rates of 1e200, say): never report that as valid.
-        let groups: [(Key, &[f64]); 5] = std::array::from_fn(|i| (OUTPUTS[i], outputs[i]));
-        if let Some((name, _)) = TABLE.first_non_finite(&groups) {
+        if !outputs.iter().all(|group| super::all_finite(&group[..])) {
+            let groups: [(Key, &[f64]); 4] = std::array::from_fn(|i| (OUTPUTS[i], &outputs[i][..]));
+            let name = TABLE.first_non_finite(&groups).map_or_else(String::new, |(name, _)| name);
             return Err(format!("output {name} overflowed: the inputs are too large"));
         }
         for (key, group) in OUTPUTS.iter().zip(outputs) {
             TABLE.write(&mut self.values, *key, group);
         }
+        self.jacobian = *jacobian;
+        self.condition_known = condition.is_some();
+        if let Some(condition) = condition {
+            self.values[rigid::JACOBIAN_CONDITION] = condition;
+        }
         self.reachable = true;
         let time = self.time();
-        Ok(track_stroke(&mut self.outside_stroke, time, &s))
+        Ok(track_stroke(&mut self.outside_stroke, time, s))
     }
 
     /// Checks the parameters before leaving initialization.
@@ -123,28 +153,34 @@ impl RigidModel {
         check_platform(&TABLE.read(&self.values, Key::Platform))
     }
 
-    pub fn get_real(&self, vr: u32) -> Result<f64, AccessError> {
-        real_group(&TABLE, vr).map(|_| self.values[vr as usize])
+    #[inline]
+    pub fn get_real(&mut self, vr: u32) -> Result<f64, AccessError> {
+        real_signal(&Self::ACCESS, vr)?;
+        if vr as usize == rigid::JACOBIAN_CONDITION && !self.condition_known {
+            self.values[rigid::JACOBIAN_CONDITION] = condition_number(&self.jacobian);
+            self.condition_known = true;
+        }
+        Ok(self.values[vr as usize])
     }
 
-    pub fn set_real(&mut self, vr: u32, value: f64, settable: Settable) -> Result<(), AccessError> {
-        // The inputs are the commanded motion at this time, extrapolated from it.
-        if super::settable(&TABLE, vr, settable)? {
-            self.inputs_time = self.time();
-        }
-        self.values[vr as usize] = value;
-        self.dirty = true;
-        Ok(())
+    pub fn set_reals(&mut self, refs: &[u32], values: &[f64], settable: Settable) -> Result<(), (u32, AccessError)> {
+        self.dirty |= !refs.is_empty();
+        let time = self.time();
+        super::write_reals((&mut self.values, &Self::ACCESS), (refs, values), settable, (&mut self.inputs_time, time))
     }
 
     pub fn get_boolean(&self, vr: u32) -> Result<bool, AccessError> {
-        boolean(&TABLE, vr, self.reachable, &self.outside_stroke)
+        boolean(&Self::ACCESS, vr, self.reachable, &self.outside_stroke)
     }
 
     /// Bytes of the whole model, for serialized FMU states.
     pub fn serialize(&self) -> Vec<u8> {
         let mut bytes = state_header(Self::MAGIC, Self::SERIALIZED_SIZE);
-        for v in self.values.iter().chain([&self.inputs_time]) {
+        let mut values = self.values;
+        if !self.condition_known {
+            values[rigid::JACOBIAN_CONDITION] = condition_number(&self.jacobian);
+        }
+        for v in values.iter().chain([&self.inputs_time]) {
             bytes.extend_from_slice(&v.to_le_bytes());
         }
         bytes.extend([self.reachable, self.dirty].map(u8::from));
@@ -160,10 +196,75 @@ impl RigidModel {
         let (values, rest) = read_numbers::<{ rigid::SIGNALS }>(&TABLE, body, (0, ""))?;
         let ([inputs_time], flags) = read_numbers::<1>(&TABLE, rest, (rigid::SIGNALS, "the inputs' time"))?;
         let [reachable, _, a, b, c, d, e, f] = read_flags::<8>(flags)?;
-        Ok(RigidModel { values, reachable, dirty: true, outside_stroke: [a, b, c, d, e, f], inputs_time })
+        // The Jacobian is not stored: `dirty` has the outputs evaluated again before a read.
+        let (jacobian, condition_known) = ([[0.0; 6]; 6], true);
+        let outside_stroke = [a, b, c, d, e, f];
+        Ok(RigidModel { values, reachable, dirty: true, outside_stroke, jacobian, condition_known, inputs_time })
     }
+
+    /// Each signal's role and type by value reference.
+    pub const ACCESS: [Access; rigid::SIGNALS] = TABLE.access();
 
     pub const MAGIC: &'static [u8] = b"psu6-fmu-state-5";
     /// Magic, rig fingerprint, values, inputs' time, flags (reachable, dirty, six outside-stroke).
     pub const SERIALIZED_SIZE: usize = 16 + 16 + 8 * rigid::SIGNALS + 8 + 2 + 6;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Settable;
+    use psu6_model::sample::{random_motion, SplitMix64};
+
+    /// The rig the library was built for.
+    fn rig() -> psu6_model::Rig {
+        std::env::var_os("PSU6_GEOMETRY")
+            .map_or_else(psu6_model::Rig::wind_tunnel, |p| psu6_model::Rig::from_file(p).unwrap())
+    }
+
+    fn at(motion: &psu6_model::Motion, largest: Option<f64>) -> RigidModel {
+        let mut model = RigidModel::default();
+        let inputs = rigid::inputs(motion, &psu6_model::Wrench::default());
+        let refs: Vec<u32> = rigid::INPUTS.map(|vr| vr as u32).collect();
+        model.set_reals(&refs, &inputs, Settable::InputsAndParameters).unwrap();
+        if let Some(largest) = largest {
+            model.values[rigid::MAX_JACOBIAN_CONDITION] = largest;
+        }
+        model
+    }
+
+    /// Read, or serialized and restored unread, the output is nalgebra's SVD condition number.
+    #[test]
+    fn jacobian_condition_is_the_exact_one_when_read_or_serialized() {
+        let rig = rig();
+        let mut rng = SplitMix64::new(5);
+        for _ in 0..200 {
+            let motion = random_motion(&rig, &mut rng);
+            let expected = psu6_model::kinematics::condition_number(&rig.jacobian(&motion.q).unwrap());
+            let mut model = at(&motion, None);
+            model.update().unwrap();
+            assert!(!model.condition_known, "the bound clears the pose, nothing computed yet");
+            let mut restored = RigidModel::from_bytes(&model.serialize()).unwrap();
+            for read in
+                [model.get_real(rigid::JACOBIAN_CONDITION as u32), restored.get_real(rigid::JACOBIAN_CONDITION as u32)]
+            {
+                let read = read.unwrap();
+                assert!((read / expected - 1.0).abs() < 1e-13, "{read} against {expected}");
+            }
+        }
+    }
+
+    /// Where the bound cannot clear the pose, the exact number decides.
+    #[test]
+    fn the_exact_condition_number_decides_near_the_limit() {
+        let home = psu6_model::Motion::default();
+        let kappa = psu6_model::kinematics::condition_number(&rig().jacobian(&home.q).unwrap());
+        let mut above = at(&home, Some(kappa * 1.001));
+        above.update().unwrap();
+        assert!(above.condition_known && above.reachable());
+        assert!((above.values[rigid::JACOBIAN_CONDITION] / kappa - 1.0).abs() < 1e-13);
+        let mut below = at(&home, Some(kappa * 0.999));
+        let message = below.update().unwrap_err();
+        assert!(message.contains("exceeds max_jacobian_condition") && !below.reachable(), "{message}");
+    }
 }
