@@ -251,7 +251,7 @@ fn point_mass(g: &mut Graph, a: &[[Expr; 3]; 3], offset: &Vec3, euler_axes: &[Ve
 }
 
 /// The upper triangle's entries in row order.
-fn upper(matrix: &[[Expr; 6]; 6]) -> impl Iterator<Item = Expr> + '_ {
+pub(crate) fn upper(matrix: &[[Expr; 6]; 6]) -> impl Iterator<Item = Expr> + '_ {
     (0..6).flat_map(move |j| (j..6).map(move |k| matrix[j][k]))
 }
 

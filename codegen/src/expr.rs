@@ -8,6 +8,11 @@
 
 use std::collections::HashMap;
 
+/// How deep [`Graph::add`] and [`Graph::sub`] look into their operands' sums for terms that
+/// cancel, and how many terms they look at.
+const COLLECT_DEPTH: usize = 4;
+const COLLECT_TERMS: usize = 12;
+
 /// A node of a [`Graph`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Expr(u32);
@@ -253,7 +258,96 @@ impl Graph {
         }
     }
 
+    /// a + b; terms of the two sums that cancel or combine are collected first (see
+    /// [`Graph::collected`]).
     pub fn add(&mut self, a: Expr, b: Expr) -> Expr {
+        match self.collected(a, b, 1.0) {
+            Some(sum) => sum,
+            None => self.add_folded(a, b),
+        }
+    }
+
+    /// a − b, terms collected as in [`Graph::add`].
+    pub fn sub(&mut self, a: Expr, b: Expr) -> Expr {
+        match self.collected(a, b, -1.0) {
+            Some(difference) => difference,
+            None => self.sub_folded(a, b),
+        }
+    }
+
+    /// a ± b (`sign` ±1) rebuilt from its terms when two of them are the same expression (they
+    /// cancel, as w_x² − (w_x² + w_y²), or combine); None when nothing collects, so that the
+    /// sum keeps the shape it was built in. Sums are flattened a few levels deep and up to a
+    /// few terms, which bounds the work per node.
+    fn collected(&mut self, a: Expr, b: Expr, sign: f64) -> Option<Expr> {
+        if self.as_const(a).is_some() && self.as_const(b).is_some() {
+            return None;
+        }
+        let mut terms = Vec::new();
+        if !self.linear_terms(a, 1.0, COLLECT_DEPTH, &mut terms)
+            || !self.linear_terms(b, sign, COLLECT_DEPTH, &mut terms)
+        {
+            return None;
+        }
+        terms.sort_by_key(|&(e, _)| e);
+        let before = terms.len();
+        terms.dedup_by(|(e, c), (kept, total)| {
+            let same = e == kept;
+            if same {
+                *total += *c;
+            }
+            same
+        });
+        if terms.len() == before {
+            return None;
+        }
+        let zero = self.zero();
+        Some(terms.into_iter().filter(|&(_, c)| c != 0.0).fold(zero, |sum, (e, c)| {
+            // The magnitude times the term, added or subtracted by the sign.
+            let term = if c.abs() == 1.0 {
+                e
+            } else {
+                let magnitude = self.constant(c.abs());
+                self.mul(magnitude, e)
+            };
+            if c < 0.0 {
+                self.sub_folded(sum, term)
+            } else {
+                self.add_folded(sum, term)
+            }
+        }))
+    }
+
+    /// Pushes `e`'s terms, each times `coefficient`: through sums, differences, negations and
+    /// products with a constant, `depth` levels down; false past [`COLLECT_TERMS`] terms.
+    fn linear_terms(&self, e: Expr, coefficient: f64, depth: usize, terms: &mut Vec<(Expr, f64)>) -> bool {
+        if terms.len() >= COLLECT_TERMS {
+            return false;
+        }
+        match self.node(e) {
+            Node::Add(x, y) if depth > 0 => {
+                self.linear_terms(x, coefficient, depth - 1, terms)
+                    && self.linear_terms(y, coefficient, depth - 1, terms)
+            }
+            Node::Sub(x, y) if depth > 0 => {
+                self.linear_terms(x, coefficient, depth - 1, terms)
+                    && self.linear_terms(y, -coefficient, depth - 1, terms)
+            }
+            Node::Neg(x) if depth > 0 => self.linear_terms(x, -coefficient, depth - 1, terms),
+            Node::Mul(k, x) if self.as_const(k).is_some() => {
+                terms.push((x, coefficient * self.as_const(k).unwrap()));
+                true
+            }
+            Node::Const(bits) if f64::from_bits(bits) == 0.0 => true,
+            _ => {
+                terms.push((e, coefficient));
+                true
+            }
+        }
+    }
+
+    /// a + b with constants folded and structural zeros dropped, terms not collected.
+    fn add_folded(&mut self, a: Expr, b: Expr) -> Expr {
         if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b)) {
             return self.constant(x + y);
         }
@@ -278,7 +372,8 @@ impl Graph {
         }
     }
 
-    pub fn sub(&mut self, a: Expr, b: Expr) -> Expr {
+    /// a − b with constants folded and structural zeros dropped, terms not collected.
+    fn sub_folded(&mut self, a: Expr, b: Expr) -> Expr {
         if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b)) {
             return self.constant(x - y);
         }

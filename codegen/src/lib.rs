@@ -15,6 +15,7 @@ pub mod expr;
 pub mod lagrange;
 pub mod lanes;
 pub mod report;
+pub mod structure;
 pub mod vector;
 
 use std::time::Instant;

@@ -165,3 +165,25 @@ fn known_values_fold_exactly_and_stop_at_inputs_and_trigonometry() {
     let sine = g.sin(c);
     assert_eq!(g.known_value(sine), None);
 }
+
+#[test]
+fn terms_that_cancel_or_combine_are_collected() {
+    let mut g = Graph::new();
+    let (x, y, z) = (g.symbol("x"), g.symbol("y"), g.symbol("z"));
+    // x² − (x² + y² + z²) = −(y² + z²): x is no longer reached.
+    let (x2, y2, z2) = (g.powi(x, 2), g.powi(y, 2), g.powi(z, 2));
+    let partial = g.add(x2, y2);
+    let norm = g.add(partial, z2);
+    let difference = g.sub(x2, norm);
+    assert!(!g.reachable(&[difference]).contains(&x));
+    let (a, b) = (2.0, -0.5);
+    let value = |s: psu6_codegen::expr::Symbol| [a, b, 3.0][s.index()];
+    assert_eq!(evaluate(&g, &[difference], value)[0], -(b * b + 9.0));
+    // 3y − (x + 5y) = −x − 2y, with the coefficients' signs kept.
+    let (three, five) = (g.constant(3.0), g.constant(5.0));
+    let (three_y, five_y) = (g.mul(three, y), g.mul(five, y));
+    let sum = g.add(x, five_y);
+    let combined = g.sub(three_y, sum);
+    assert_eq!(evaluate(&g, &[combined], value)[0], -a - 2.0 * b);
+    assert!(g.reachable(&[combined]).len() <= 6, "−(x + 2y): x, y, 2, 2y, the sum and its negation");
+}
