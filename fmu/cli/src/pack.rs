@@ -85,9 +85,15 @@ pub fn describe(rig: &Rig, model: Model) -> description::Rig {
             )
         }
     };
+    let (rigid, elastic) = psu6_codegen::structure::of(rig);
+    let dependencies = match model {
+        Model::Rigid => rigid,
+        Model::Elastic => elastic.unwrap_or_default(),
+    };
     description::Rig {
         name,
         model,
+        dependencies,
         guid,
         parameter_starts,
         description: format!("6-PSU wind-tunnel manipulator {}: {what}", rig.name),

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 pub use psu6_fmu::facts::LOG_CATEGORIES;
 
-use crate::variables::{self, Causality, Kind, Model, Quantity, Variable, DEGREES_PER_RADIAN};
+use crate::variables::{self, Causality, Dependencies, Kind, Model, Quantity, Variable, DEGREES_PER_RADIAN};
 
 /// What differs between rigs and models.
 #[derive(Clone, Debug, PartialEq)]
@@ -22,6 +22,10 @@ pub struct Rig {
     pub generation_tool: String,
     /// xs:dateTime of the build, only where it is reproducible (from SOURCE_DATE_EPOCH).
     pub generation_date_and_time: Option<String>,
+    /// What each output and state derivative depends on, by name, as the generator read it off
+    /// the equations (`psu6_codegen::structure`); an unknown without an entry (the Booleans)
+    /// depends on the groups its signal table names.
+    pub dependencies: Dependencies,
 }
 
 impl Rig {
@@ -368,7 +372,10 @@ pub mod fmi2 {
         let unknown = |v: &Variable, at_initialization: bool| Unknown {
             index: index(v.value_reference),
             dependencies: ints(
-                &variables::dependencies(rig.model, v, at_initialization).into_iter().map(index).collect::<Vec<_>>(),
+                &variables::dependencies(rig.model, v, at_initialization, &rig.dependencies)
+                    .into_iter()
+                    .map(index)
+                    .collect::<Vec<_>>(),
             ),
         };
         let outputs = Unknowns {
@@ -607,7 +614,7 @@ pub mod fmi3 {
         let outputs = || table.iter().filter(|v| v.causality == Causality::Output);
         let dependency = |v: &Variable, at_initialization| Dependency {
             value_reference: v.value_reference,
-            dependencies: ints(&variables::dependencies(rig.model, v, at_initialization)),
+            dependencies: ints(&variables::dependencies(rig.model, v, at_initialization, &rig.dependencies)),
         };
         let mut unknowns: Vec<Unknown> = outputs().map(|v| Unknown::Output(dependency(v, false))).collect();
         let mut derivatives: Vec<&Variable> = table.iter().filter(|v| v.derivative_of.is_some()).collect();

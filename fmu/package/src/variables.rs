@@ -1,7 +1,9 @@
 //! The FMU's variables: a model's signals as FMI sees them. A signal's index in the model's
 //! table (`psu6_model::signals`) is its value reference (and its place in ModelVariables).
 
-use psu6_model::signals::{elastic, rigid, Group, Key, Role, Table};
+use std::collections::{BTreeMap, BTreeSet};
+
+use psu6_model::signals::{elastic, rigid, Key, Role, Table};
 pub use psu6_model::signals::{Kind, Quantity, Unit, DEGREES_PER_RADIAN};
 
 /// Which model an FMU packages.
@@ -71,10 +73,6 @@ pub struct Variable {
     pub derivative_of: Option<u32>,
 }
 
-fn group_of(table: &Table, key: Key) -> &'static Group {
-    table.locate(table.range(key).start).expect("a group of the table").0
-}
-
 /// Every variable of `model`, in value-reference order (which is also modelDescription order).
 pub fn table(model: Model) -> Vec<Variable> {
     let table = model.table();
@@ -115,31 +113,43 @@ pub fn is_unknown(v: &Variable) -> bool {
     v.causality == Causality::Output || v.derivative_of.is_some()
 }
 
+/// Per unknown's name, the names of the signals (inputs, states, parameters) it depends on.
+pub type Dependencies = BTreeMap<String, BTreeSet<String>>;
+
 /// Value references of what an unknown depends on: inputs and continuous states (in `Outputs`
 /// and `Derivatives`), and with `at_initialization` inputs and parameters (in
 /// `InitialUnknowns`), where the states are themselves computed from the inputs and parameters.
-pub fn dependencies(model: Model, v: &Variable, at_initialization: bool) -> Vec<u32> {
+/// `exact` gives the signals of each unknown it lists; the others depend on their table groups.
+pub fn dependencies(model: Model, v: &Variable, at_initialization: bool, exact: &Dependencies) -> Vec<u32> {
     let table = model.table();
     // A state that is another state's derivative (a rate) is known: it depends on itself.
     if v.is_state && !at_initialization {
         return vec![v.value_reference];
     }
-    let everything_known: Vec<Key> =
-        table.0.iter().filter(|g| g.role == Role::Input || g.role == Role::Parameter).map(|g| g.key).collect();
-    let mut keys: Vec<Key> = Vec::new();
-    if v.is_state {
-        keys.extend(&everything_known);
-    }
-    for &key in v.depends_on {
-        match group_of(&table, key).role {
-            Role::Input => keys.push(key),
-            Role::Parameter if at_initialization => keys.push(key),
-            Role::State if at_initialization => keys.extend(&everything_known),
-            Role::State => keys.push(key),
+    let everything_known: Vec<usize> = table
+        .0
+        .iter()
+        .filter(|g| g.role == Role::Input || g.role == Role::Parameter)
+        .flat_map(|g| table.range(g.key))
+        .collect();
+    let signals: Vec<usize> = match exact.get(&v.name) {
+        Some(names) => {
+            names.iter().map(|name| table.find(name).unwrap_or_else(|| panic!("{name} is a signal"))).collect()
+        }
+        None => v.depends_on.iter().flat_map(|&key| table.range(key)).collect(),
+    };
+    let mut refs: Vec<usize> = if v.is_state { everything_known.clone() } else { Vec::new() };
+    for index in signals {
+        let role = table.locate(index).expect("a signal").0.role;
+        match role {
+            Role::Input => refs.push(index),
+            Role::Parameter if at_initialization => refs.push(index),
+            Role::State if at_initialization => refs.extend(&everything_known),
+            Role::State => refs.push(index),
             _ => {}
         }
     }
-    let mut refs: Vec<u32> = keys.iter().flat_map(|&key| table.range(key)).map(|i| i as u32).collect();
+    let mut refs: Vec<u32> = refs.into_iter().map(|i| i as u32).collect();
     refs.sort_unstable();
     refs.dedup();
     refs

@@ -15,6 +15,7 @@ fn rig() -> Rig {
         description: "a <test> & \"rig\"".into(),
         generation_tool: "psu6 test".into(),
         generation_date_and_time: None,
+        dependencies: Default::default(),
     }
 }
 
@@ -136,4 +137,13 @@ fn outputs_depend_on_what_they_are_computed_from() {
     assert_eq!(deps("F6", outputs), (2..=25).map(|i| i.to_string()).collect::<Vec<_>>().join(" "));
     let initial = deps("F1", &md.model_structure.initial_unknowns);
     assert!(initial.ends_with("53 54 55 56 57 58 59 60 61 62 63"), "{initial}");
+    // Given by name, as the generator reads them off the equations: a parameter only at
+    // initialization.
+    let mut exact = rig();
+    let names = |names: &[&str]| names.iter().map(|n| n.to_string()).collect();
+    exact.dependencies.insert("L1_dot".into(), names(&["y", "z_dot", "platform_mass"]));
+    let md = fmi2::model_description(&exact);
+    let (y, z_dot, mass) = (index_of("y"), index_of("z_dot"), index_of("platform_mass"));
+    assert_eq!(deps("L1_dot", &md.model_structure.outputs), format!("{y} {z_dot}"));
+    assert_eq!(deps("L1_dot", &md.model_structure.initial_unknowns), format!("{y} {z_dot} {mass}"));
 }
