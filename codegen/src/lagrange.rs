@@ -553,3 +553,65 @@ impl PointSpace {
         ChainLocal { discriminant, root, s, s_dot, s_ddot, s_gradient, joint_force }
     }
 }
+
+/// ∂/∂u of the rigid model's results for each of the 24 inputs u (pose, rate, acceleration,
+/// load, in signal order), by forward mode on the DAG, one seed per input. J reads only the
+/// pose, so its derivatives are kept for the six pose inputs.
+pub struct InputDerivatives {
+    /// Rows: s, ṡ, s̈ of each chain in order (18); columns: the inputs.
+    pub motion: [[Expr; 24]; 18],
+    /// `[k][i][j]`: ∂J_ij/∂q_k.
+    pub jacobian: [[[Expr; 6]; 6]; 6],
+    /// Rows: the generalized forces Q; columns: the inputs.
+    pub generalized_force: [[Expr; 24]; 6],
+}
+
+impl InputDerivatives {
+    pub fn of(eq: &mut Equations) -> InputDerivatives {
+        let inputs: Vec<Expr> = eq
+            .inputs
+            .q
+            .iter()
+            .chain(&eq.inputs.q_dot)
+            .chain(&eq.inputs.q_ddot)
+            .chain(&eq.inputs.load)
+            .copied()
+            .collect();
+        let motion_roots: Vec<Expr> =
+            (0..3).flat_map(|k| eq.chains.iter().map(move |c| [c.s, c.s_dot, c.s_ddot][k])).collect();
+        let g = &mut eq.graph;
+        let zero = g.zero();
+        let mut derivatives = InputDerivatives {
+            motion: [[zero; 24]; 18],
+            jacobian: [[[zero; 6]; 6]; 6],
+            generalized_force: [[zero; 24]; 6],
+        };
+        for (u, &input) in inputs.iter().enumerate() {
+            let mut d = Derivative::partial(g, input);
+            for (row, &e) in motion_roots.iter().enumerate() {
+                derivatives.motion[row][u] = d.apply(g, e);
+            }
+            for (row, &e) in eq.generalized_force.iter().enumerate() {
+                derivatives.generalized_force[row][u] = d.apply(g, e);
+            }
+            if u < 6 {
+                for (i, chain) in eq.chains.iter().enumerate() {
+                    for (j, &e) in chain.jacobian_row.iter().enumerate() {
+                        derivatives.jacobian[u][i][j] = d.apply(g, e);
+                    }
+                }
+            }
+        }
+        derivatives
+    }
+
+    /// Every expression, in the order above.
+    pub fn roots(&self) -> Vec<Expr> {
+        let motion = self.motion.iter().flatten();
+        motion
+            .chain(self.jacobian.iter().flatten().flatten())
+            .chain(self.generalized_force.iter().flatten())
+            .copied()
+            .collect()
+    }
+}

@@ -73,16 +73,19 @@ pub fn generate(rig: &Rig, source: &str) -> Generated {
 /// [`generate`] with explicit options.
 pub fn generate_with(rig: &Rig, source: &str, options: Options) -> Generated {
     let start = Instant::now();
-    let (equations, pairing) = equations_for_lanes(rig);
+    let (mut equations, pairing) = equations_for_lanes(rig);
     let pairing = if options.pair_chains { pairing } else { lanes::Pairing::default() };
+    // Added after the pairing: the derivatives are computed one lane wide.
+    let derivatives = lagrange::InputDerivatives::of(&mut equations);
     let elastic = elastic::derive_elastic(rig);
-    let code = emit::emit(rig, &equations, &elastic, &pairing, source);
+    let code = emit::emit(rig, &equations, &derivatives, &elastic, &pairing, source);
     let graph = &equations.graph;
     let roots = equations.results();
     let positions: Vec<_> = equations.chains.iter().map(|c| c.s).collect();
     let report = report::Report {
         rig: rig.name.clone(),
         evaluate: report::OpCounts::of(graph, &roots),
+        derivatives: report::OpCounts::of(graph, &roots.iter().copied().chain(derivatives.roots()).collect::<Vec<_>>()),
         positions: report::OpCounts::of(graph, &positions),
         elastic: report::OpCounts::of(&elastic.graph, &elastic.first_stage()),
         elastic_forces: report::OpCounts::of(

@@ -138,6 +138,8 @@ pub struct Report {
     pub rig: String,
     /// Everything `evaluate` needs, before the 6×6 solve.
     pub evaluate: OpCounts,
+    /// `evaluate_derivatives`, before its 25 solves with one factorisation of J.
+    pub derivatives: OpCounts,
     pub positions: OpCounts,
     /// `elastic_evaluate`: before the LDLᵀ solve, and the slider forces after it.
     pub elastic: OpCounts,
@@ -175,6 +177,11 @@ impl fmt::Display for Report {
                 lanes.operations
             )?;
         }
+        writeln!(
+            f,
+            "evaluate_derivatives (∂/∂ of s, ṡ, s̈, J, Q for the 24 inputs): {} flops, and 25 solves with one factorisation of J",
+            self.derivatives.flops()
+        )?;
         writeln!(f, "slider_positions: {} flops", self.positions.flops())?;
         write!(
             f,

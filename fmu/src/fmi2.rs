@@ -399,15 +399,21 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: Component,
-    _unknowns: *const u32,
-    _n_unknowns: usize,
-    _knowns: *const u32,
-    _n_knowns: usize,
-    _dv_known: *const f64,
-    _dv_unknown: *mut f64,
+    unknowns: *const u32,
+    n_unknowns: usize,
+    knowns: *const u32,
+    n_knowns: usize,
+    dv_known: *const f64,
+    dv_unknown: *mut f64,
 ) -> Fmi2Status {
-    with(c, "fmi2GetDirectionalDerivative", MASK_DIRECTIONAL_DERIVATIVE, |instance| {
-        instance.error("fmi2GetDirectionalDerivative: not provided (providesDirectionalDerivative=false)")
+    with(c, "fmi2GetDirectionalDerivative", MASK_DIRECTIONAL_DERIVATIVE, |instance| unsafe {
+        instance.derivative(
+            "fmi2GetDirectionalDerivative",
+            (slice_argument(unknowns, n_unknowns, "vUnknown_ref[]"), slice_argument(knowns, n_knowns, "vKnown_ref[]")),
+            slice_argument(dv_known, n_knowns, "dvKnown[]"),
+            slice_argument_mut(dv_unknown, n_unknowns, "dvUnknown[]"),
+            false,
+        )
     })
 }
 

@@ -45,6 +45,7 @@ const MASK_GET: u32 = INSTANTIATED | READABLE;
 const MASK_SET: u32 = INSTANTIATED | INITIALIZATION_MODE | STEP_MODE;
 const MASK_FMU_STATE: u32 = ANY;
 const MASK_DO_STEP: u32 = STEP_MODE;
+const MASK_DERIVATIVES: u32 = READABLE;
 /// Event mode, clocks, configuration mode, model exchange: not in this FMU.
 const MASK_NEVER: u32 = 0;
 
@@ -336,6 +337,40 @@ fn binary(instance: Fmi3Instance, function: &str, mask: u32, vr: *const u32, nvr
     })
 }
 
+/// `fmi3GetDirectionalDerivative` and `fmi3GetAdjointDerivative`.
+macro_rules! derivative {
+    ($($name:ident, $adjoint:expr;)*) => {$(
+        #[no_mangle]
+        #[allow(clippy::too_many_arguments)] // the standard's signature
+        pub unsafe extern "C" fn $name(
+            instance: Fmi3Instance,
+            unknowns: *const u32,
+            n_unknowns: usize,
+            knowns: *const u32,
+            n_knowns: usize,
+            seed: *const f64,
+            n_seed: usize,
+            sensitivity: *mut f64,
+            n_sensitivity: usize,
+        ) -> Fmi3Status {
+            with(instance, stringify!($name), MASK_DERIVATIVES, |instance| unsafe {
+                instance.derivative(
+                    stringify!($name),
+                    (slice_argument(unknowns, n_unknowns, "unknowns[]"), slice_argument(knowns, n_knowns, "knowns[]")),
+                    slice_argument(seed, n_seed, "seed[]"),
+                    slice_argument_mut(sensitivity, n_sensitivity, "sensitivity[]"),
+                    $adjoint,
+                )
+            })
+        }
+    )*};
+}
+
+derivative! {
+    fmi3GetDirectionalDerivative, false;
+    fmi3GetAdjointDerivative, true;
+}
+
 /// Functions of interface types and features this FMU does not have.
 macro_rules! not_supported {
     ($($name:ident($($arg:ident: $ty:ty),*);)*) => {$(
@@ -354,8 +389,6 @@ not_supported! {
     fmi3SetClock(vr: *const u32, nvr: usize, values: *const bool);
     fmi3GetNumberOfVariableDependencies(vr: u32, n: *mut usize);
     fmi3GetVariableDependencies(dependent: u32, element_dependent: *mut usize, independents: *mut u32, element_independents: *mut usize, kinds: *mut c_int, n: usize);
-    fmi3GetDirectionalDerivative(unknowns: *const u32, n_unknowns: usize, knowns: *const u32, n_knowns: usize, seed: *const f64, n_seed: usize, sensitivity: *mut f64, n_sensitivity: usize);
-    fmi3GetAdjointDerivative(unknowns: *const u32, n_unknowns: usize, knowns: *const u32, n_knowns: usize, seed: *const f64, n_seed: usize, sensitivity: *mut f64, n_sensitivity: usize);
     fmi3EnterConfigurationMode();
     fmi3ExitConfigurationMode();
     fmi3GetIntervalDecimal(vr: *const u32, nvr: usize, intervals: *mut f64, qualifiers: *mut c_int);

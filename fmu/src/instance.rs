@@ -207,6 +207,39 @@ impl<L: Logger> Instance<L> {
         }
     }
 
+    /// `fmi2GetDirectionalDerivative`, `fmi3GetDirectionalDerivative` and (with `adjoint`)
+    /// `fmi3GetAdjointDerivative`: `seed` has one value per known (per unknown for the
+    /// adjoint), `sensitivity` one per unknown (per known).
+    pub fn derivative(
+        &mut self,
+        function: &str,
+        (unknowns, knowns): (Result<&[u32], &str>, Result<&[u32], &str>),
+        seed: Result<&[f64], &str>,
+        sensitivity: Result<&mut [f64], &str>,
+        adjoint: bool,
+    ) -> Status {
+        let (unknowns, knowns, seed, sensitivity) = match (unknowns, knowns, seed, sensitivity) {
+            (Ok(u), Ok(k), Ok(s), Ok(out)) => (u, k, s, out),
+            (Err(name), ..) | (_, Err(name), ..) | (_, _, Err(name), _) | (.., Err(name)) => {
+                return self.error(&format!("{function}: {name} is NULL"))
+            }
+        };
+        let (seeded, sensed) = if adjoint { (unknowns, knowns) } else { (knowns, unknowns) };
+        if seed.len() != seeded.len() || sensitivity.len() != sensed.len() {
+            return self.error(&format!(
+                "{function}: {} seed and {} sensitivity values for {} unknowns and {} knowns",
+                seed.len(),
+                sensitivity.len(),
+                unknowns.len(),
+                knowns.len()
+            ));
+        }
+        match self.model.derivative((unknowns, knowns), seed, sensitivity, adjoint) {
+            Ok(()) => Status::Ok,
+            Err(message) => self.error(&format!("{function}: {message}")),
+        }
+    }
+
     /// `*SetReal` / `fmi3SetFloat64`: parameters only before initialization is done.
     pub fn set_reals(&mut self, function: &str, refs: Result<&[u32], &str>, values: Result<&[f64], &str>) -> Status {
         let (refs, values) = match (refs, values) {

@@ -5,7 +5,7 @@
 //! Print the code with `cargo run -p psu6-codegen -- --geometry FILE`.
 
 pub use psu6_kernel as kernel;
-pub use psu6_kernel::{ElasticSolution, PoseError, SliderMotion, Solution};
+pub use psu6_kernel::{Derivatives, ElasticSolution, PoseError, SliderMotion, Solution};
 
 /// Compiles the generated file `$file` of this package's OUT_DIR as module `$module` over the
 /// kernel, allowing the lints straight-line generated code trips: long literals, the
@@ -25,7 +25,9 @@ macro_rules! generated_module {
             dead_code
         )]
         $vis mod $module {
-            use $crate::kernel::{solve_symmetric, solve_transposed, ElasticSolution, Pair, PoseError, SliderMotion, Solution};
+            use $crate::kernel::{
+                solve_symmetric, solve_transposed, Derivatives, ElasticSolution, Pair, PoseError, SliderMotion, Solution,
+            };
             include!(concat!(env!("OUT_DIR"), "/", $file));
         }
     };

@@ -21,6 +21,19 @@ const PRODUCTS: usize = 24;
 /// σ_max/σ_min of `j` to [`CERTIFIED`] + 16ε·κ relative; None when a certificate fails or J is
 /// singular or not finite: use a general SVD then.
 pub fn condition_number(j: &Matrix) -> Option<f64> {
+    certified(j, 0).map(|(condition, _, _)| condition)
+}
+
+/// [`condition_number`] with the unit right singular vectors v of σ_max and σ_min, for the
+/// derivative dκ/κ = (J·v_max)ᵀ·dJ·v_max/σ_max² − (J·v_min)ᵀ·dJ·v_min/σ_min² (where both are
+/// simple singular values). The vectors get a few more products after the proof: the
+/// eigenvalue is proven to 1e-13, its vector (whose error enters the derivative to first
+/// order) to about 1e-11.
+pub fn condition_number_with_vectors(j: &Matrix) -> Option<(f64, [f64; 6], [f64; 6])> {
+    certified(j, 4)
+}
+
+fn certified(j: &Matrix, refinements: usize) -> Option<(f64, [f64; 6], [f64; 6])> {
     let inverse_transposed = inverse_transposed(j)?;
     // Both iterations advance side by side: their latencies overlap.
     let mut largest = PowerIteration::new(gram(j));
@@ -34,9 +47,16 @@ pub fn condition_number(j: &Matrix) -> Option<f64> {
             let condition = (largest.estimate * smallest_inverse.estimate).sqrt();
             smallest_inverse.advance(CERTIFIED + 16.0 * f64::EPSILON * condition);
         }
-        if let (Some(largest), Some(smallest_inverse)) = (largest.proven, smallest_inverse.proven) {
-            let condition = (largest * smallest_inverse).sqrt();
-            return condition.is_finite().then_some(condition);
+        if let (Some(largest_value), Some(inverse_value)) = (largest.proven, smallest_inverse.proven) {
+            let condition = (largest_value * inverse_value).sqrt();
+            if !condition.is_finite() {
+                return None;
+            }
+            for _ in 0..refinements {
+                largest.refine();
+                smallest_inverse.refine();
+            }
+            return Some((condition, largest.unit_vector(), smallest_inverse.unit_vector()));
         }
     }
     None
@@ -168,6 +188,17 @@ impl PowerIteration {
         self.estimate = estimate;
         self.x = next;
     }
+
+    /// One more product, for the vector only.
+    #[inline(always)]
+    fn refine(&mut self) {
+        self.x = times(&self.power, &self.x);
+    }
+
+    fn unit_vector(&self) -> [f64; 6] {
+        let scale = 1.0 / dot(&self.x, &self.x).sqrt();
+        self.x.map(|v| v * scale)
+    }
 }
 
 /// Whether every eigenvalue of the symmetric `a` is below `bound`: bound·I − A has an LDLᵀ
@@ -234,6 +265,24 @@ mod tests {
                 let bound = condition_bound(&j, determinant(&j));
                 assert!(bound >= 1.93 * got, "{bound}");
                 assert!(sigma[4] < 0.1 || bound < 10.0 * got, "{bound}");
+            }
+        }
+    }
+
+    #[test]
+    fn gives_the_singular_vectors_of_the_extreme_singular_values() {
+        let j = with_singular_values([3.5, 2.4, 2.3, 0.9, 0.67, 0.32], 0.7);
+        let (condition, largest, smallest) = condition_number_with_vectors(&j).unwrap();
+        assert_eq!(Some(condition), condition_number(&j));
+        // |J·v| is σ for a unit right singular vector v.
+        let norm = |v: &[f64; 6]| (0..6).map(|r| dot(&j[r], v).powi(2)).sum::<f64>().sqrt();
+        assert!((norm(&largest) / 3.5 - 1.0).abs() < 1e-13 && (norm(&smallest) / 0.32 - 1.0).abs() < 1e-13);
+        // Jᵀ·J·v = σ²·v, componentwise.
+        for (v, sigma) in [(largest, 3.5f64), (smallest, 0.32)] {
+            let jv: [f64; 6] = core::array::from_fn(|r| dot(&j[r], &v));
+            for (c, vc) in v.iter().enumerate() {
+                let back = (0..6).map(|r| j[r][c] * jv[r]).sum::<f64>();
+                assert!((back - sigma * sigma * vc).abs() < 1e-11 * sigma * sigma, "{back} {vc}");
             }
         }
     }

@@ -5,10 +5,12 @@
 //! condition number.
 
 pub mod condition;
+mod derivatives;
 mod pair;
 mod solve;
 mod symmetric;
 
+pub use derivatives::Derivatives;
 pub use pair::Pair;
 pub use solve::{solve_transposed, Real};
 pub use symmetric::solve_symmetric;

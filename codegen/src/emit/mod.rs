@@ -19,7 +19,7 @@ use quote::{format_ident, quote, ToTokens};
 
 use crate::elastic::ElasticEquations;
 use crate::expr::{Expr, Graph};
-use crate::lagrange::Equations;
+use crate::lagrange::{Equations, InputDerivatives};
 use crate::lanes::Pairing;
 use guards::{Guard, GuardKind};
 use lower::{literal, Body};
@@ -111,7 +111,14 @@ fn named(names: &mut HashMap<Expr, Ident>, graph: &Graph, e: Expr, name: Ident) 
 
 /// Generates the module text for `rig`, computing `pairing`'s pairs two at a time; `source`
 /// names the geometry file in the header.
-pub fn emit(rig: &Rig, eq: &Equations, elastic: &ElasticEquations, pairing: &Pairing, source: &str) -> String {
+pub fn emit(
+    rig: &Rig,
+    eq: &Equations,
+    derivatives: &InputDerivatives,
+    elastic: &ElasticEquations,
+    pairing: &Pairing,
+    source: &str,
+) -> String {
     let graph = &eq.graph;
     let mut names = HashMap::new();
     for (i, c) in eq.chains.iter().enumerate() {
@@ -211,6 +218,39 @@ pub fn emit(rig: &Rig, eq: &Equations, elastic: &ElasticEquations, pairing: &Pai
         },
     );
 
+    let derivative_roots: Vec<Expr> =
+        jacobian.iter().chain(&eq.generalized_force).copied().chain(derivatives.roots()).collect();
+    let derivatives_fn = emitter.function(
+        &FunctionSpec {
+            signature: quote!(fn evaluate_derivatives(
+                q: &[f64; 6],
+                q_dot: &[f64; 6],
+                q_ddot: &[f64; 6],
+                load: &[f64; 6],
+                platform: &[f64; 10],
+            ) -> Result<Derivatives, PoseError>),
+            doc: " The derivatives of the slider motion and forces with respect to the 24 inputs (pose, rate, acceleration, load), by forward mode on the equations' DAG; the forces' through the solve (see `Derivatives`).",
+            roots: derivative_roots,
+        },
+        |body| {
+            let j = jacobian_tokens(body);
+            let q = body.array(&eq.generalized_force);
+            let motion: Vec<TokenStream> = derivatives.motion.iter().map(|row| body.array(row)).collect();
+            let dj: Vec<TokenStream> = derivatives
+                .jacobian
+                .iter()
+                .map(|m| {
+                    let rows = m.iter().map(|row| body.array(row));
+                    quote!([#(#rows),*])
+                })
+                .collect();
+            let dq: Vec<TokenStream> = derivatives.generalized_force.iter().map(|row| body.array(row)).collect();
+            quote! {
+                Derivatives::new(#j, #q, [#(#motion),*], [#(#dj),*], [#(#dq),*]).ok_or(PoseError::SingularJacobian)
+            }
+        },
+    );
+
     let constants = constants(rig);
     let elastic = elastic::functions(rig, elastic, !pairing.matching.is_empty());
     let file = quote! {
@@ -219,6 +259,7 @@ pub fn emit(rig: &Rig, eq: &Equations, elastic: &ElasticEquations, pairing: &Pai
         #jacobian_fn
         #motion
         #evaluate
+        #derivatives_fn
         #elastic
     };
     let syntax: syn::File = syn::parse2(file).expect("the emitted tokens are a Rust file");

@@ -254,6 +254,8 @@ pub mod fmi2 {
         pub can_serialize_fmu_state: bool,
         #[serde(rename = "@canNotUseMemoryManagementFunctions")]
         pub can_not_use_memory_management_functions: bool,
+        #[serde(rename = "@providesDirectionalDerivative")]
+        pub provides_directional_derivative: bool,
     }
 
     #[derive(Serialize, Deserialize, Debug, PartialEq)]
@@ -268,6 +270,8 @@ pub mod fmi2 {
         pub can_serialize_fmu_state: bool,
         #[serde(rename = "@canNotUseMemoryManagementFunctions")]
         pub can_not_use_memory_management_functions: bool,
+        #[serde(rename = "@providesDirectionalDerivative")]
+        pub provides_directional_derivative: bool,
     }
 
     #[derive(Serialize, Deserialize, Debug, PartialEq)]
@@ -409,6 +413,7 @@ pub mod fmi2 {
                 can_get_and_set_fmu_state: true,
                 can_serialize_fmu_state: true,
                 can_not_use_memory_management_functions: true,
+                provides_directional_derivative: rig.model == Model::Rigid,
             },
             co_simulation: CoSimulation {
                 model_identifier: rig.name.clone(),
@@ -416,6 +421,7 @@ pub mod fmi2 {
                 can_get_and_set_fmu_state: true,
                 can_serialize_fmu_state: true,
                 can_not_use_memory_management_functions: true,
+                provides_directional_derivative: rig.model == Model::Rigid,
             },
             unit_definitions: unit_definitions(),
             type_definitions: TypeDefinitions {
@@ -515,6 +521,10 @@ pub mod fmi3 {
         pub can_get_and_set_fmu_state: bool,
         #[serde(rename = "@canSerializeFMUState")]
         pub can_serialize_fmu_state: bool,
+        #[serde(rename = "@providesDirectionalDerivatives")]
+        pub provides_directional_derivatives: bool,
+        #[serde(rename = "@providesAdjointDerivatives")]
+        pub provides_adjoint_derivatives: bool,
         #[serde(rename = "@hasEventMode")]
         pub has_event_mode: bool,
     }
@@ -636,6 +646,8 @@ pub mod fmi3 {
                 can_handle_variable_communication_step_size: true,
                 can_get_and_set_fmu_state: true,
                 can_serialize_fmu_state: true,
+                provides_directional_derivatives: rig.model == Model::Rigid,
+                provides_adjoint_derivatives: rig.model == Model::Rigid,
                 has_event_mode: false,
             },
             unit_definitions: unit_definitions(),

@@ -174,6 +174,21 @@ impl Model {
         })
     }
 
+    /// FMI's directional (or, with `adjoint`, adjoint) derivative of outputs `unknowns` with
+    /// respect to inputs `knowns`; the rigid model only.
+    pub fn derivative(
+        &mut self,
+        variables: (&[u32], &[u32]),
+        seed: &[f64],
+        sensitivity: &mut [f64],
+        adjoint: bool,
+    ) -> Result<(), String> {
+        match self {
+            Model::Rigid(m) => m.derivative(variables, seed, sensitivity, adjoint),
+            Model::Elastic(_) => Err("not provided by the elastic-strut FMU (the rigid FMU provides them)".into()),
+        }
+    }
+
     /// Writes `values` to `refs`; Err names the first that cannot be set (those before it are).
     pub fn set_reals(&mut self, refs: &[u32], values: &[f64], settable: Settable) -> Result<(), (u32, AccessError)> {
         either!(self, m => m.set_reals(refs, values, settable))

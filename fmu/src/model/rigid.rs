@@ -29,6 +29,8 @@ pub struct RigidModel {
     /// number yet (it is computed when read, or when the cheap bound cannot clear the pose).
     jacobian: [[f64; 6]; 6],
     condition_known: bool,
+    /// ∂(25 Real outputs)/∂(24 inputs) at the last valid evaluation, once asked for.
+    derivatives: Option<OutputDerivatives>,
     /// Inputs or parameters changed since the last evaluation.
     dirty: bool,
     /// When the inputs were last set: the outputs are those of the commanded motion
@@ -49,10 +51,97 @@ impl Default for RigidModel {
             // Before a valid evaluation the output reads 0, like the others.
             jacobian: [[0.0; 6]; 6],
             condition_known: true,
+            derivatives: None,
             dirty: true,
             inputs_time: 0.0,
         }
     }
+}
+
+/// ∂y/∂u of the 25 Real outputs y (slider positions, velocities, accelerations, forces, the
+/// condition number) for the 24 inputs u, in table order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct OutputDerivatives([[f64; 24]; 25]);
+
+impl OutputDerivatives {
+    /// From the generated derivatives at the extrapolated motion, `lead` seconds after the inputs
+    /// were set: with q + q̇·τ + ½q̈·τ² and q̇ + q̈·τ the rate and acceleration inputs also act
+    /// through the pose and rate.
+    fn new(d: &psu6_equations::Derivatives, lead: f64) -> OutputDerivatives {
+        let mut rows = [[0.0; 24]; 25];
+        rows[..18].copy_from_slice(&d.motion);
+        for (i, row) in rows[18..24].iter_mut().enumerate() {
+            *row = std::array::from_fn(|u| d.force_derivatives[u][i]);
+        }
+        rows[24][..6].copy_from_slice(&condition_gradient(&d.jacobian, &d.jacobian_derivatives));
+        if lead != 0.0 {
+            for row in rows.iter_mut() {
+                for k in 0..6 {
+                    let (pose, rate) = (row[k], row[6 + k]);
+                    row[6 + k] += lead * pose;
+                    row[12 + k] += lead * (0.5 * lead * pose + rate);
+                }
+            }
+        }
+        OutputDerivatives(rows)
+    }
+}
+
+/// ∂κ/∂q_k = κ·((J·v₁)ᵀ·∂J·v₁/σ₁² − (J·v₆)ᵀ·∂J·v₆/σ₆²), v the unit right singular vectors of
+/// the largest and smallest singular values (where they are simple).
+fn condition_gradient(jacobian: &[[f64; 6]; 6], derivatives: &[[[f64; 6]; 6]; 6]) -> [f64; 6] {
+    let (condition, largest, smallest) = condition::condition_number_with_vectors(jacobian).unwrap_or_else(|| {
+        let svd = nalgebra::SVD::new(Matrix6::from_fn(|i, j| jacobian[i][j]), false, true);
+        let v_t = svd.v_t.expect("asked for");
+        let (imax, imin) = (svd.singular_values.imax(), svd.singular_values.imin());
+        let row = |i: usize| std::array::from_fn(|k| v_t[(i, k)]);
+        (svd.singular_values[imax] / svd.singular_values[imin], row(imax), row(imin))
+    });
+    let times =
+        |m: &[[f64; 6]; 6], v: &[f64; 6]| -> [f64; 6] { std::array::from_fn(|r| (0..6).map(|c| m[r][c] * v[c]).sum()) };
+    let dot = |a: &[f64; 6], b: &[f64; 6]| -> f64 { (0..6).map(|k| a[k] * b[k]).sum() };
+    let (j_largest, j_smallest) = (times(jacobian, &largest), times(jacobian, &smallest));
+    let (largest_squared, smallest_squared) = (dot(&j_largest, &j_largest), dot(&j_smallest, &j_smallest));
+    std::array::from_fn(|k| {
+        let dj = &derivatives[k];
+        let relative = dot(&j_largest, &times(dj, &largest)) / largest_squared
+            - dot(&j_smallest, &times(dj, &smallest)) / smallest_squared;
+        condition * relative
+    })
+}
+
+// The slider outputs are adjacent in the table, in the rows' order.
+const _: () = {
+    let keys = [Key::SliderPosition, Key::SliderVelocity, Key::SliderAcceleration, Key::SliderForce];
+    let mut k = 1;
+    while k < keys.len() {
+        assert!(TABLE.range(keys[k - 1]).end == TABLE.range(keys[k]).start);
+        k += 1;
+    }
+};
+
+/// The row of Real output `vr` in [`OutputDerivatives`].
+fn output_row(vr: u32) -> Result<usize, String> {
+    let vr = vr as usize;
+    let sliders = TABLE.range(Key::SliderPosition).start..TABLE.range(Key::SliderForce).end;
+    match vr {
+        _ if sliders.contains(&vr) => Ok(vr - sliders.start),
+        rigid::JACOBIAN_CONDITION => Ok(24),
+        _ => Err(format!("{} is not a Real output (derivatives are of the outputs)", name_of(vr))),
+    }
+}
+
+/// The column of input `vr` in [`OutputDerivatives`].
+fn input_column(vr: u32) -> Result<usize, String> {
+    let vr = vr as usize;
+    match rigid::INPUTS.contains(&vr) {
+        true => Ok(vr - rigid::INPUTS.start),
+        false => Err(format!("{} is not an input (derivatives are with respect to the 24 inputs)", name_of(vr))),
+    }
+}
+
+fn name_of(vr: usize) -> String {
+    TABLE.name(vr).map_or_else(|| format!("value reference {vr}"), |name| format!("`{name}`"))
 }
 
 /// The exact 2-norm condition number: the kernel's certified method, or an SVD where it finds
@@ -136,12 +225,62 @@ impl RigidModel {
         }
         self.jacobian = *jacobian;
         self.condition_known = condition.is_some();
+        self.derivatives = None;
         if let Some(condition) = condition {
             self.values[rigid::JACOBIAN_CONDITION] = condition;
         }
         self.reachable = true;
         let time = self.time();
         Ok(track_stroke(&mut self.outside_stroke, time, s))
+    }
+
+    /// ∂(output `unknowns`)/∂(input `knowns`) times `seed` (one per known), into `sensitivity`
+    /// (one per unknown): FMI's directional derivative. `adjoint` swaps the roles: `seed` per
+    /// unknown, `sensitivity` per known, the transposed Jacobian applied.
+    pub fn derivative(
+        &mut self,
+        (unknowns, knowns): (&[u32], &[u32]),
+        seed: &[f64],
+        sensitivity: &mut [f64],
+        adjoint: bool,
+    ) -> Result<(), String> {
+        let rows: Vec<usize> = unknowns.iter().map(|&vr| output_row(vr)).collect::<Result<_, _>>()?;
+        let columns: Vec<usize> = knowns.iter().map(|&vr| input_column(vr)).collect::<Result<_, _>>()?;
+        let d = self.output_derivatives()?;
+        if adjoint {
+            for (out, &column) in sensitivity.iter_mut().zip(&columns) {
+                *out = rows.iter().zip(seed).map(|(&row, s)| d.0[row][column] * s).sum();
+            }
+        } else {
+            for (out, &row) in sensitivity.iter_mut().zip(&rows) {
+                *out = columns.iter().zip(seed).map(|(&column, s)| d.0[row][column] * s).sum();
+            }
+        }
+        Ok(())
+    }
+
+    /// The derivatives at the last valid evaluation, computed the first time they are asked for.
+    fn output_derivatives(&mut self) -> Result<&OutputDerivatives, String> {
+        self.update()?;
+        if !self.reachable {
+            return Err("the inputs have no valid solution, so there are no derivatives".into());
+        }
+        if self.derivatives.is_none() {
+            let group = |key| -> &[f64; 6] { self.values[TABLE.range(key)].first_chunk().expect("six members") };
+            let lead = self.time() - self.inputs_time;
+            let (q, q_dot) = extrapolated(group(Key::Pose), group(Key::PoseRate), group(Key::PoseAcceleration), lead);
+            let platform: &[f64; 10] = self.values[TABLE.range(Key::Platform)].first_chunk().expect("ten members");
+            let d = psu6_equations::evaluate_derivatives(
+                &q,
+                &q_dot,
+                group(Key::PoseAcceleration),
+                group(Key::Load),
+                platform,
+            )
+            .map_err(|e| describe(&e))?;
+            self.derivatives = Some(OutputDerivatives::new(&d, lead));
+        }
+        Ok(self.derivatives.as_ref().expect("just computed"))
     }
 
     /// Checks the parameters before leaving initialization.
@@ -199,7 +338,16 @@ impl RigidModel {
         // The Jacobian is not stored: `dirty` has the outputs evaluated again before a read.
         let (jacobian, condition_known) = ([[0.0; 6]; 6], true);
         let outside_stroke = [a, b, c, d, e, f];
-        Ok(RigidModel { values, reachable, dirty: true, outside_stroke, jacobian, condition_known, inputs_time })
+        Ok(RigidModel {
+            values,
+            reachable,
+            dirty: true,
+            outside_stroke,
+            jacobian,
+            condition_known,
+            derivatives: None,
+            inputs_time,
+        })
     }
 
     /// Each signal's role and type by value reference.
@@ -266,5 +414,82 @@ mod tests {
         let mut below = at(&home, Some(kappa * 0.999));
         let message = below.update().unwrap_err();
         assert!(message.contains("exceeds max_jacobian_condition") && !below.reachable(), "{message}");
+    }
+
+    /// The 25 Real outputs at the model's current inputs and time.
+    fn outputs(model: &mut RigidModel) -> Vec<f64> {
+        model.update().unwrap();
+        let refs: Vec<u32> = (0..24).map(|k| (rigid::TABLE.range(Key::SliderPosition).start + k) as u32).collect();
+        let mut values: Vec<f64> = refs.iter().map(|&vr| model.get_real(vr).unwrap()).collect();
+        values.push(model.get_real(rigid::JACOBIAN_CONDITION as u32).unwrap());
+        values
+    }
+
+    /// Directional derivatives against central differences of the outputs, also `lead` after the
+    /// inputs were set (the motion extrapolated); the adjoint is the transpose.
+    #[test]
+    fn derivatives_are_central_differences_of_the_outputs_and_the_adjoint_their_transpose() {
+        let rig = rig();
+        let mut rng = SplitMix64::new(9);
+        let unknowns: Vec<u32> = (0..24)
+            .map(|k| (rigid::TABLE.range(Key::SliderPosition).start + k) as u32)
+            .chain([rigid::JACOBIAN_CONDITION as u32])
+            .collect();
+        let knowns: Vec<u32> = rigid::INPUTS.map(|vr| vr as u32).collect();
+        let mut worst = 0.0f64;
+        for (case, lead) in [0.0, 0.0, 0.0, 2e-3, 5e-3].into_iter().enumerate() {
+            let motion = random_motion(&rig, &mut rng);
+            let load = psu6_model::sample::random_load(&mut rng, 500.0, 100.0);
+            let inputs = rigid::inputs(&motion, &load);
+            let mut model = at(&motion, None);
+            model.set_reals(&knowns, &inputs, Settable::Inputs).unwrap();
+            model.step_to(lead);
+            let mut jacobian = vec![[0.0; 24]; 25];
+            for (u, &known) in knowns.iter().enumerate() {
+                let mut column = vec![0.0; 25];
+                model.derivative((&unknowns, &[known]), &[1.0], &mut column, false).unwrap();
+                for (row, v) in jacobian.iter_mut().zip(column) {
+                    row[u] = v;
+                }
+                // Central differences: the inputs set at t = 0, read at `lead`.
+                let h = 1e-6 * inputs[u].abs().max(if u >= 18 { 100.0 } else { 1.0 });
+                let mut at_offset = |delta: f64| {
+                    let mut moved = inputs;
+                    moved[u] += delta;
+                    let mut m = RigidModel::default();
+                    m.set_reals(&knowns, &moved, Settable::InputsAndParameters).unwrap();
+                    m.step_to(lead);
+                    outputs(&mut m)
+                };
+                let (plus, minus) = (at_offset(h), at_offset(-h));
+                for (o, row) in jacobian.iter().enumerate() {
+                    let central = (plus[o] - minus[o]) / (2.0 * h);
+                    let scale = row.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+                    worst = worst.max((row[u] - central).abs() / scale);
+                }
+            }
+            // The adjoint with unit seeds per unknown gives the rows.
+            for (o, &unknown) in unknowns.iter().enumerate() {
+                let mut row = vec![0.0; 24];
+                model.derivative((&[unknown], &knowns), &[1.0], &mut row, true).unwrap();
+                for (u, v) in row.iter().enumerate() {
+                    assert!((v - jacobian[o][u]).abs() <= 1e-12 * jacobian[o][u].abs().max(1e-300), "case {case}");
+                }
+            }
+        }
+        eprintln!("worst |∂ − central difference| {worst:.2e} of each output's largest derivative");
+        assert!(worst < 1e-6, "{worst:e}");
+    }
+
+    #[test]
+    fn derivatives_name_what_they_cannot_give() {
+        let mut model = at(&psu6_model::Motion::default(), None);
+        let load = rigid::TABLE.range(Key::Load).start as u32;
+        let error = model.derivative((&[load], &[0]), &[1.0], &mut [0.0], false).unwrap_err();
+        assert!(error.contains("`load_Fx` is not a Real output"), "{error}");
+        let mass = rigid::PLATFORM_PARAMETERS.start as u32;
+        let f1 = rigid::TABLE.range(Key::SliderForce).start as u32;
+        let error = model.derivative((&[f1], &[mass]), &[1.0], &mut [0.0], false).unwrap_err();
+        assert!(error.contains("`platform_mass` is not an input"), "{error}");
     }
 }
