@@ -172,6 +172,9 @@ impl<L: Logger> Instance<L> {
     }
 }
 
+/// Value references passed in, or the name of the argument that was NULL.
+pub type References<'a> = Result<&'a [u32], &'static str>;
+
 /// The body of an exported instance function: checks the pointer and the allowed states, and
 /// catches panics (they become Error).
 /// # Safety
@@ -213,7 +216,7 @@ impl<L: Logger> Instance<L> {
     pub fn derivative(
         &mut self,
         function: &str,
-        (unknowns, knowns): (Result<&[u32], &str>, Result<&[u32], &str>),
+        (unknowns, knowns): (References, References),
         seed: Result<&[f64], &str>,
         sensitivity: Result<&mut [f64], &str>,
         adjoint: bool,

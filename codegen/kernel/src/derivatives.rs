@@ -62,15 +62,17 @@ impl TransposedLu {
             lu.swap(k, pivot);
             rows.swap(k, pivot);
             // The same test as the forces' solve: a pivot at most 1e-12 of the largest entry.
-            if !(lu[k][k].abs() > 1e-12 * largest) {
+            // NaN fails it too.
+            if lu[k][k].abs().partial_cmp(&(1e-12 * largest)) != Some(core::cmp::Ordering::Greater) {
                 return None;
             }
             inverse_pivots[k] = 1.0 / lu[k][k];
-            for r in k + 1..6 {
-                let factor = lu[r][k] * inverse_pivots[k];
-                lu[r][k] = factor;
+            let pivot_row = lu[k];
+            for row in lu.iter_mut().skip(k + 1) {
+                let factor = row[k] * inverse_pivots[k];
+                row[k] = factor;
                 for c in k + 1..6 {
-                    lu[r][c] -= factor * lu[k][c];
+                    row[c] -= factor * pivot_row[c];
                 }
             }
         }

@@ -453,7 +453,7 @@ mod tests {
                 }
                 // Central differences: the inputs set at t = 0, read at `lead`.
                 let h = 1e-6 * inputs[u].abs().max(if u >= 18 { 100.0 } else { 1.0 });
-                let mut at_offset = |delta: f64| {
+                let at_offset = |delta: f64| {
                     let mut moved = inputs;
                     moved[u] += delta;
                     let mut m = RigidModel::default();
