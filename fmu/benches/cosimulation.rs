@@ -3,7 +3,9 @@
 //! - the rigid FMU, (a) reading the 24 slider outputs and (b) those and `jacobian_condition`,
 //!   against the generated `evaluate` alone on the same inputs (targets: (a) at most 1.5×,
 //!   (b) at most 3×);
-//! - the elastic FMU reading F1..F6 and the six pose errors (target: at least 200× real time).
+//! - the elastic FMU reading F1..F6 and the six pose errors (target: at least 200× real time);
+//! - the rigid FMU's full Jacobian of its 25 Real outputs, the inputs set and one directional
+//!   derivative per input (target: at most 8× the generated evaluate).
 //!
 //! `cargo bench -p psu6-fmu`: criterion's time per step, then the ratios and real-time factors
 //! from one interleaved run. `cargo run --release -p psu6-fmu --example steps` runs a fixed
@@ -17,6 +19,8 @@ use std::time::Instant;
 
 use criterion::{criterion_group, Criterion};
 use harness::{Model, Stepper};
+
+const JACOBIAN: &str = "rigid FMI 2 full Jacobian (25 outputs × 24 inputs)";
 
 /// A fixed list of evaluations of the generated code alone, on the inputs the steps set.
 struct Evaluations {
@@ -63,6 +67,9 @@ fn bench(c: &mut Criterion) {
     for (name, mut stepper) in steppers(library) {
         group.bench_function(name, |b| b.iter(|| black_box(stepper.advance()[0])));
     }
+    let mut jacobian = vec![0.0; 25 * 24];
+    let mut stepper = Stepper::new(library, Model::Rigid, false, harness::rigid_outputs(true));
+    group.bench_function(JACOBIAN, |b| b.iter(|| stepper.jacobian(black_box(&mut jacobian))));
     group.finish();
 }
 
@@ -72,8 +79,15 @@ fn ratios() {
     let library = harness::library();
     let mut evaluations = Evaluations::new();
     let mut steppers = steppers(library);
-    let mut seconds = vec![Vec::new(); steppers.len() + 1];
+    let mut seconds = vec![Vec::new(); steppers.len() + 2];
+    let mut jacobian_stepper = Stepper::new(library, Model::Rigid, false, harness::rigid_outputs(true));
+    let mut jacobian = vec![0.0; 25 * 24];
     for _ in 0..11 {
+        let start = Instant::now();
+        for _ in 0..1000 {
+            jacobian_stepper.jacobian(black_box(&mut jacobian));
+        }
+        seconds[steppers.len() + 1].push(start.elapsed().as_secs_f64());
         let start = Instant::now();
         for _ in 0..1000 {
             black_box(evaluations.run());
@@ -108,6 +122,8 @@ fn ratios() {
             println!("{name}: {:.0}x faster than real time (target at least 200x)", 1.0 / step);
         }
     }
+    let full = median[steppers.len() + 1];
+    println!("{JACOBIAN}: {:.0} ns, {:.2}x the generated evaluate (target at most 8x)", full * 1e6, full / median[0]);
 }
 
 criterion_group!(benches, bench);

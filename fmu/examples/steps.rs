@@ -5,7 +5,8 @@
 //!
 //! SEQUENCE is `evaluate` (the generated code alone), `rigid-fmi2-a`, `rigid-fmi2-b`,
 //! `rigid-fmi3-a`, `rigid-fmi3-b` ((a) 24 slider outputs, (b) and `jacobian_condition`),
-//! `elastic-fmi2` or `elastic-fmi3`. Instantiation and setup cost the same for any N: the
+//! `elastic-fmi2`, `elastic-fmi3`, or `rigid-fmi2-jacobian` (the inputs set, then the full
+//! Jacobian of the 25 Real outputs by 24 directional derivatives). Instantiation and setup cost the same for any N: the
 //! difference between two counts divided by the difference in N is the cost of one step.
 
 #[path = "../benches/harness/mod.rs"]
@@ -27,6 +28,13 @@ fn main() {
             let part = |i: usize| -> [f64; 6] { inputs[6 * i..6 * i + 6].try_into().unwrap() };
             let platform = std::hint::black_box(psu6_equations::PLATFORM_DEFAULT);
             sum += psu6_equations::evaluate(&part(0), &part(1), &part(2), &part(3), &platform).unwrap().forces[0];
+        }
+    } else if sequence == "rigid-fmi2-jacobian" {
+        let mut stepper = Stepper::new(harness::library(), Model::Rigid, false, harness::rigid_outputs(true));
+        let mut jacobian = vec![0.0; 25 * 24];
+        for _ in 0..n {
+            stepper.jacobian(&mut jacobian);
+            sum += jacobian[0];
         }
     } else {
         let (model, fmi3, outputs) = match sequence.as_str() {

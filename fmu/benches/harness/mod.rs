@@ -89,10 +89,24 @@ struct Callbacks {
 unsafe extern "C" fn quiet2(_: *mut c_void, _: *const c_char, _: c_int, _: *const c_char, _: *const c_char) {}
 unsafe extern "C" fn quiet3(_: *mut c_void, _: c_int, _: *const c_char, _: *const c_char) {}
 
+type Derivative2 =
+    unsafe extern "C" fn(*mut c_void, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> c_int;
+
 /// A co-simulation instance through either standard's C API.
 pub enum Instance {
-    Fmi2 { c: *mut c_void, set: Set2, get: Get2, step: unsafe extern "C" fn(*mut c_void, f64, f64, c_int) -> c_int },
-    Fmi3 { c: *mut c_void, set: Set3, get: Get3, step: Step3 },
+    Fmi2 {
+        c: *mut c_void,
+        set: Set2,
+        get: Get2,
+        step: unsafe extern "C" fn(*mut c_void, f64, f64, c_int) -> c_int,
+        derivative: Derivative2,
+    },
+    Fmi3 {
+        c: *mut c_void,
+        set: Set3,
+        get: Get3,
+        step: Step3,
+    },
 }
 
 /// Steps of input values computed ahead (the motion's sines are not the FMU's cost); a run
@@ -142,7 +156,7 @@ impl Stepper {
         let (refs, outputs) = (&self.input_refs, &self.output_refs);
         unsafe {
             match self.instance {
-                Instance::Fmi2 { c, set, get, step } => {
+                Instance::Fmi2 { c, set, get, step, .. } => {
                     assert_eq!(set(c, refs.as_ptr(), refs.len(), inputs.as_ptr()), 0);
                     assert_eq!(step(c, self.time, STEP, 1), 0);
                     assert_eq!(get(c, outputs.as_ptr(), outputs.len(), self.outputs.as_mut_ptr()), 0);
@@ -160,6 +174,24 @@ impl Stepper {
         self.steps += 1;
         self.time = self.steps as f64 * STEP;
         &self.outputs
+    }
+}
+
+impl Stepper {
+    /// The full Jacobian of the outputs read (`unknowns`) with respect to the 24 inputs, as an
+    /// importer gets it: the next inputs set, then one directional derivative per input (FMI 2).
+    pub fn jacobian(&mut self, jacobian: &mut [f64]) {
+        let Instance::Fmi2 { c, set, derivative, .. } = self.instance else { panic!("FMI 2 only") };
+        let inputs = &self.inputs[self.steps % PRECOMPUTED_STEPS];
+        self.steps += 1;
+        let (refs, unknowns) = (&self.input_refs, &self.output_refs);
+        unsafe {
+            assert_eq!(set(c, refs.as_ptr(), refs.len(), inputs.as_ptr()), 0);
+            for (known, column) in refs.iter().zip(jacobian.chunks_exact_mut(unknowns.len())) {
+                let status = derivative(c, unknowns.as_ptr(), unknowns.len(), known, 1, &1.0, column.as_mut_ptr());
+                assert_eq!(status, 0);
+            }
+        }
     }
 }
 
@@ -195,7 +227,13 @@ fn instantiate2(library: *mut c_void, name: &CString, token: &CString, refs: &[u
         assert_eq!(set(c, refs.as_ptr(), refs.len(), start.as_ptr()), 0);
         assert_eq!(exit(c), 0);
     }
-    Instance::Fmi2 { c, set, get: symbol(library, "fmi2GetReal"), step: symbol(library, "fmi2DoStep") }
+    Instance::Fmi2 {
+        c,
+        set,
+        get: symbol(library, "fmi2GetReal"),
+        step: symbol(library, "fmi2DoStep"),
+        derivative: symbol(library, "fmi2GetDirectionalDerivative"),
+    }
 }
 
 fn instantiate3(library: *mut c_void, name: &CString, token: &CString, refs: &[u32], start: &[f64]) -> Instance {

@@ -30,7 +30,8 @@ pub struct RigidModel {
     jacobian: [[f64; 6]; 6],
     condition_known: bool,
     /// ∂(25 Real outputs)/∂(24 inputs) at the last valid evaluation, once asked for.
-    derivatives: Option<OutputDerivatives>,
+    derivatives: OutputDerivatives,
+    derivatives_known: bool,
     /// Inputs or parameters changed since the last evaluation.
     dirty: bool,
     /// When the inputs were last set: the outputs are those of the commanded motion
@@ -51,7 +52,8 @@ impl Default for RigidModel {
             // Before a valid evaluation the output reads 0, like the others.
             jacobian: [[0.0; 6]; 6],
             condition_known: true,
-            derivatives: None,
+            derivatives: OutputDerivatives([[0.0; 24]; 25]),
+            derivatives_known: false,
             dirty: true,
             inputs_time: 0.0,
         }
@@ -67,8 +69,9 @@ impl OutputDerivatives {
     /// From the generated derivatives at the extrapolated motion, `lead` seconds after the inputs
     /// were set: with q + q̇·τ + ½q̈·τ² and q̇ + q̈·τ the rate and acceleration inputs also act
     /// through the pose and rate.
-    fn new(d: &psu6_equations::Derivatives, lead: f64) -> OutputDerivatives {
-        let mut rows = [[0.0; 24]; 25];
+    /// Filled in place: it is large, and moving it costs more than filling it.
+    fn fill(&mut self, d: &psu6_equations::Derivatives, lead: f64) {
+        let rows = &mut self.0;
         rows[..18].copy_from_slice(&d.motion);
         for (i, row) in rows[18..24].iter_mut().enumerate() {
             *row = std::array::from_fn(|u| d.force_derivatives[u][i]);
@@ -83,7 +86,6 @@ impl OutputDerivatives {
                 }
             }
         }
-        OutputDerivatives(rows)
     }
 }
 
@@ -120,27 +122,44 @@ const _: () = {
     }
 };
 
-/// The row of Real output `vr` in [`OutputDerivatives`].
-fn output_row(vr: u32) -> Result<usize, String> {
-    let vr = vr as usize;
+/// Per value reference, its row in [`OutputDerivatives`] (outputs) or its column (inputs);
+/// `NONE` for the others. Tables, so that a directional derivative's lookups cost an index.
+const NONE: u8 = u8::MAX;
+const ROWS: [u8; rigid::SIGNALS] = {
     let sliders = TABLE.range(Key::SliderPosition).start..TABLE.range(Key::SliderForce).end;
-    match vr {
-        _ if sliders.contains(&vr) => Ok(vr - sliders.start),
-        rigid::JACOBIAN_CONDITION => Ok(24),
-        _ => Err(format!("{} is not a Real output (derivatives are of the outputs)", name_of(vr))),
+    let mut rows = [NONE; rigid::SIGNALS];
+    let mut vr = sliders.start;
+    while vr < sliders.end {
+        rows[vr] = (vr - sliders.start) as u8;
+        vr += 1;
     }
+    rows[rigid::JACOBIAN_CONDITION] = 24;
+    rows
+};
+const COLUMNS: [u8; rigid::SIGNALS] = {
+    let mut columns = [NONE; rigid::SIGNALS];
+    let mut vr = rigid::INPUTS.start;
+    while vr < rigid::INPUTS.end {
+        columns[vr] = (vr - rigid::INPUTS.start) as u8;
+        vr += 1;
+    }
+    columns
+};
+
+/// The row of Real output `vr` in [`OutputDerivatives`].
+#[inline]
+fn output_row(vr: u32) -> Option<usize> {
+    ROWS.get(vr as usize).filter(|&&row| row != NONE).map(|&row| row as usize)
 }
 
 /// The column of input `vr` in [`OutputDerivatives`].
-fn input_column(vr: u32) -> Result<usize, String> {
-    let vr = vr as usize;
-    match rigid::INPUTS.contains(&vr) {
-        true => Ok(vr - rigid::INPUTS.start),
-        false => Err(format!("{} is not an input (derivatives are with respect to the 24 inputs)", name_of(vr))),
-    }
+#[inline]
+fn input_column(vr: u32) -> Option<usize> {
+    COLUMNS.get(vr as usize).filter(|&&column| column != NONE).map(|&column| column as usize)
 }
 
-fn name_of(vr: usize) -> String {
+fn name_of(vr: u32) -> String {
+    let vr = vr as usize;
     TABLE.name(vr).map_or_else(|| format!("value reference {vr}"), |name| format!("`{name}`"))
 }
 
@@ -225,7 +244,7 @@ impl RigidModel {
         }
         self.jacobian = *jacobian;
         self.condition_known = condition.is_some();
-        self.derivatives = None;
+        self.derivatives_known = false;
         if let Some(condition) = condition {
             self.values[rigid::JACOBIAN_CONDITION] = condition;
         }
@@ -244,16 +263,24 @@ impl RigidModel {
         sensitivity: &mut [f64],
         adjoint: bool,
     ) -> Result<(), String> {
-        let rows: Vec<usize> = unknowns.iter().map(|&vr| output_row(vr)).collect::<Result<_, _>>()?;
-        let columns: Vec<usize> = knowns.iter().map(|&vr| input_column(vr)).collect::<Result<_, _>>()?;
-        let d = self.output_derivatives()?;
+        // Checked first, so that an error leaves `sensitivity` alone; no allocation.
+        if let Some(&vr) = unknowns.iter().find(|&&vr| output_row(vr).is_none()) {
+            return Err(format!("{} is not a Real output (derivatives are of the outputs)", name_of(vr)));
+        }
+        if let Some(&vr) = knowns.iter().find(|&&vr| input_column(vr).is_none()) {
+            return Err(format!("{} is not an input (derivatives are with respect to the 24 inputs)", name_of(vr)));
+        }
+        let (row, column) = (|vr| output_row(vr).unwrap_or(0), |vr| input_column(vr).unwrap_or(0));
+        let d = &self.output_derivatives()?.0;
         if adjoint {
-            for (out, &column) in sensitivity.iter_mut().zip(&columns) {
-                *out = rows.iter().zip(seed).map(|(&row, s)| d.0[row][column] * s).sum();
+            for (out, &known) in sensitivity.iter_mut().zip(knowns) {
+                let column = column(known);
+                *out = unknowns.iter().zip(seed).map(|(&unknown, s)| d[row(unknown)][column] * s).sum();
             }
         } else {
-            for (out, &row) in sensitivity.iter_mut().zip(&rows) {
-                *out = columns.iter().zip(seed).map(|(&column, s)| d.0[row][column] * s).sum();
+            for (out, &unknown) in sensitivity.iter_mut().zip(unknowns) {
+                let row = &d[row(unknown)];
+                *out = knowns.iter().zip(seed).map(|(&known, s)| row[column(known)] * s).sum();
             }
         }
         Ok(())
@@ -265,22 +292,26 @@ impl RigidModel {
         if !self.reachable {
             return Err("the inputs have no valid solution, so there are no derivatives".into());
         }
-        if self.derivatives.is_none() {
+        if !self.derivatives_known {
             let group = |key| -> &[f64; 6] { self.values[TABLE.range(key)].first_chunk().expect("six members") };
             let lead = self.time() - self.inputs_time;
             let (q, q_dot) = extrapolated(group(Key::Pose), group(Key::PoseRate), group(Key::PoseAcceleration), lead);
             let platform: &[f64; 10] = self.values[TABLE.range(Key::Platform)].first_chunk().expect("ten members");
-            let d = psu6_equations::evaluate_derivatives(
+            let result = psu6_equations::evaluate_derivatives(
                 &q,
                 &q_dot,
                 group(Key::PoseAcceleration),
                 group(Key::Load),
                 platform,
-            )
-            .map_err(|e| describe(&e))?;
-            self.derivatives = Some(OutputDerivatives::new(&d, lead));
+            );
+            let d = match &result {
+                Ok(d) => d,
+                Err(e) => return Err(describe(e)),
+            };
+            self.derivatives.fill(d, lead);
+            self.derivatives_known = true;
         }
-        Ok(self.derivatives.as_ref().expect("just computed"))
+        Ok(&self.derivatives)
     }
 
     /// Checks the parameters before leaving initialization.
@@ -345,7 +376,8 @@ impl RigidModel {
             outside_stroke,
             jacobian,
             condition_known,
-            derivatives: None,
+            derivatives: OutputDerivatives([[0.0; 24]; 25]),
+            derivatives_known: false,
             inputs_time,
         })
     }
