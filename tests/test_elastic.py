@@ -90,7 +90,8 @@ def test_the_pitch_case_reproduces_the_tight_integration(elastic, tight, version
     assert np.max(np.abs(result["pose_error_y"])) < 1e-12
 
 
-def test_model_exchange_with_cvode_converges_to_the_co_simulation(elastic):
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_model_exchange_with_cvode_converges_to_the_co_simulation(elastic, version):
     """fmpy sets the inputs at communication points only; between them the FMU extrapolates the
     commanded motion, as in co-simulation. Each new sample changes the commanded acceleration by
     O(h), which rings the struts, and CVode, integrating past a communication point before the
@@ -99,10 +100,10 @@ def test_model_exchange_with_cvode_converges_to_the_co_simulation(elastic):
     errors = []
     for step in [1e-3, 2e-4]:
         tight = run(elastic["fmi2"], step=step, start_values={"integrator_tolerance": 1e-11})
-        result = run(elastic["fmi2"], "ModelExchange", step=step, solver="CVode", relative_tolerance=1e-10)
+        result = run(elastic[version], "ModelExchange", step=step, solver="CVode", relative_tolerance=1e-10)
         assert result["reachable"].all()
         errors.append((mismatch(result, tight, FORCES), mismatch(result, tight, POSE_ERRORS)))
-        print(f"model exchange, inputs every {step} s: F {errors[-1][0]:.2e}, pose error {errors[-1][1]:.2e} of their largest")
+        print(f"{version} model exchange, inputs every {step} s: F {errors[-1][0]:.2e}, pose error {errors[-1][1]:.2e} of their largest")
     assert errors[0][0] < 5e-3 and errors[1][0] < 1e-3 and errors[1][0] < errors[0][0] / 3
     assert errors[1][1] < 1e-4
 

@@ -12,7 +12,7 @@ from fmpy.validation import validate_fmu
 from conftest import OUTPUT_GROUPS, input_signal, reference_csv
 
 ALL_OUTPUTS = [name for group in OUTPUT_GROUPS.values() for name in group]
-MODES = [("fmi2", "CoSimulation"), ("fmi2", "ModelExchange"), ("fmi3", "CoSimulation")]
+MODES = [("fmi2", "CoSimulation"), ("fmi2", "ModelExchange"), ("fmi3", "CoSimulation"), ("fmi3", "ModelExchange")]
 
 
 @pytest.mark.parametrize("version", ["fmi2", "fmi3"])

@@ -7,8 +7,8 @@ use std::ffi::{c_char, c_int, c_void};
 use std::ptr::null_mut;
 
 use crate::instance::{
-    c_string, call, do_step, free_instance, guard, instantiation_name, slice_argument, slice_argument_mut, state::*,
-    Instance, Interface, Logger, Status,
+    c_string, call, call_for, do_step, free_instance, guard, instantiation_name, slice_argument, slice_argument_mut,
+    state::*, Instance, Interface, Logger, Status,
 };
 
 type Component = *mut c_void;
@@ -124,7 +124,7 @@ fn with(c: Component, function: &str, mask: u32, body: impl FnOnce(&mut Instance
     unsafe { call(c, function, mask, body) }
 }
 
-/// Like [`with`] for the functions of one interface type only (checked first: the clearer message).
+/// Like [`with`] for the functions of one interface type only.
 fn with_interface(
     c: Component,
     function: &str,
@@ -132,16 +132,7 @@ fn with_interface(
     interface: Interface,
     body: impl FnOnce(&mut Instance2) -> Status,
 ) -> Fmi2Status {
-    with(c, function, ANY, |instance| {
-        if instance.interface != interface {
-            let kind = if interface == Interface::ModelExchange { "model exchange" } else { "co-simulation" };
-            return instance.error(&format!("{function}: only for {kind} instances"));
-        }
-        match instance.check_state(function, mask) {
-            Ok(()) => body(instance),
-            Err(status) => status,
-        }
-    })
+    unsafe { call_for(c, function, mask, interface, body) }
 }
 
 #[no_mangle]
@@ -486,102 +477,46 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
 
 #[no_mangle]
 pub extern "C" fn fmi2SetTime(c: Component, time: f64) -> Fmi2Status {
-    with_interface(c, "fmi2SetTime", MASK_SET_TIME, Interface::ModelExchange, |instance| {
-        if !time.is_finite() {
-            return instance.error(&format!("fmi2SetTime: time {time} is not finite"));
-        }
-        instance.model.set_time(time);
-        Status::Ok
-    })
-}
-
-/// Array arguments of the continuous-state functions: `n` must be the model's state count.
-fn state_array(instance: &Instance2, function: &str, n: usize) -> Result<(), Status> {
-    let states = instance.model.state_count();
-    if n == states {
-        Ok(())
-    } else {
-        Err(instance.error(&format!("{function}: the FMU has {states} continuous states, got nx = {n}")))
-    }
+    with_interface(c, "fmi2SetTime", MASK_SET_TIME, Interface::ModelExchange, |i| i.set_time("fmi2SetTime", time))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetContinuousStates(c: Component, x: *const f64, nx: usize) -> Fmi2Status {
     let function = "fmi2SetContinuousStates";
-    with_interface(c, function, MASK_SET_CONTINUOUS_STATES, Interface::ModelExchange, |i| {
-        if let Err(status) = state_array(i, function, nx) {
-            return status;
-        }
-        match unsafe { slice_argument(x, nx, "x[]") } {
-            Err(name) => i.error(&format!("{function}: {name} is NULL")),
-            Ok(x) => match i.model.set_states(x) {
-                Ok(()) => Status::Ok,
-                Err(message) => i.error(&format!("{function}: {message}")),
-            },
-        }
+    with_interface(c, function, MASK_SET_CONTINUOUS_STATES, Interface::ModelExchange, |i| unsafe {
+        i.set_continuous_states(function, slice_argument(x, nx, "x[]"), nx)
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDerivatives(c: Component, derivatives: *mut f64, nx: usize) -> Fmi2Status {
     let function = "fmi2GetDerivatives";
-    with_interface(c, function, MASK_GET_DERIVATIVES, Interface::ModelExchange, |i| {
-        if let Err(status) = state_array(i, function, nx) {
-            return status;
-        }
-        match unsafe { slice_argument_mut(derivatives, nx, "derivatives[]") } {
-            Err(name) => i.error(&format!("{function}: {name} is NULL")),
-            // No derivatives is no solution: the solver must not go on with stale ones.
-            Ok(dx) => match i.model.derivatives(dx) {
-                Ok(()) => Status::Ok,
-                Err(message) => i.error(&format!("{function}: {message}")),
-            },
-        }
+    with_interface(c, function, MASK_GET_DERIVATIVES, Interface::ModelExchange, |i| unsafe {
+        i.state_derivatives(function, slice_argument_mut(derivatives, nx, "derivatives[]"), nx)
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetEventIndicators(c: Component, _indicators: *mut f64, ni: usize) -> Fmi2Status {
-    with_interface(c, "fmi2GetEventIndicators", MASK_GET_EVENT_INDICATORS, Interface::ModelExchange, |i| {
-        if ni == 0 {
-            Status::Ok
-        } else {
-            i.error(&format!("fmi2GetEventIndicators: the FMU has no event indicators, got ni = {ni}"))
-        }
+    let function = "fmi2GetEventIndicators";
+    with_interface(c, function, MASK_GET_EVENT_INDICATORS, Interface::ModelExchange, |i| {
+        i.event_indicators(function, ni)
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetContinuousStates(c: Component, x: *mut f64, nx: usize) -> Fmi2Status {
     let function = "fmi2GetContinuousStates";
-    with_interface(c, function, MASK_GET_EVENT_INDICATORS, Interface::ModelExchange, |i| {
-        if let Err(status) = state_array(i, function, nx) {
-            return status;
-        }
-        match unsafe { slice_argument_mut(x, nx, "x[]") } {
-            Err(name) => i.error(&format!("{function}: {name} is NULL")),
-            Ok(x) => {
-                i.model.states(x);
-                Status::Ok
-            }
-        }
+    with_interface(c, function, MASK_GET_EVENT_INDICATORS, Interface::ModelExchange, |i| unsafe {
+        i.continuous_states(function, slice_argument_mut(x, nx, "x[]"), nx, false)
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: Component, x: *mut f64, nx: usize) -> Fmi2Status {
     let function = "fmi2GetNominalsOfContinuousStates";
-    with_interface(c, function, MASK_GET_NOMINALS, Interface::ModelExchange, |i| {
-        if let Err(status) = state_array(i, function, nx) {
-            return status;
-        }
-        match unsafe { slice_argument_mut(x, nx, "x_nominal[]") } {
-            Err(name) => i.error(&format!("{function}: {name} is NULL")),
-            Ok(x) => {
-                x.fill(1.0);
-                Status::Ok
-            }
-        }
+    with_interface(c, function, MASK_GET_NOMINALS, Interface::ModelExchange, |i| unsafe {
+        i.continuous_states(function, slice_argument_mut(x, nx, "x_nominal[]"), nx, true)
     })
 }
 

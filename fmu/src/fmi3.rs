@@ -1,6 +1,7 @@
-//! The FMI 3.0 C interface, co-simulation only: argument checks, the allowed-state table and
-//! calls into the model core. Every function of the standard is exported (importers resolve
-//! them all); those outside co-simulation without event mode return Error with a message.
+//! The FMI 3.0 C interface, model exchange and co-simulation: argument checks, the
+//! allowed-state table and calls into the model core. Every function of the standard is
+//! exported (importers resolve them all); those of clocks, scheduled execution and
+//! co-simulation's event mode return Error with a message.
 
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
@@ -8,8 +9,8 @@ use std::ffi::{c_char, c_int, c_void};
 use std::ptr::null_mut;
 
 use crate::instance::{
-    c_string, call, do_step, free_instance, guard, instantiation_name, slice_argument, slice_argument_mut, state::*,
-    Instance, Interface, Logger, Status,
+    c_string, call, call_for, do_step, free_instance, guard, instantiation_name, slice_argument, slice_argument_mut,
+    state::*, Instance, Interface, Logger, Status,
 };
 
 type Fmi3Instance = *mut c_void;
@@ -39,18 +40,37 @@ type Instance3 = Instance<Logger3>;
 const MASK_SET_DEBUG_LOGGING: u32 = ANY;
 const MASK_ENTER_INITIALIZATION_MODE: u32 = INSTANTIATED;
 const MASK_EXIT_INITIALIZATION_MODE: u32 = INITIALIZATION_MODE;
-const MASK_TERMINATE: u32 = STEP_MODE;
+const MASK_TERMINATE: u32 = EVENT_MODE | CONTINUOUS_TIME_MODE | STEP_MODE;
 const MASK_RESET: u32 = ANY;
 const MASK_GET: u32 = INSTANTIATED | READABLE;
-const MASK_SET: u32 = INSTANTIATED | INITIALIZATION_MODE | STEP_MODE;
+const MASK_SET: u32 = INSTANTIATED | INITIALIZATION_MODE | EVENT_MODE | CONTINUOUS_TIME_MODE | STEP_MODE;
 const MASK_FMU_STATE: u32 = ANY;
 const MASK_DO_STEP: u32 = STEP_MODE;
 const MASK_DERIVATIVES: u32 = READABLE;
-/// Event mode, clocks, configuration mode, model exchange: not in this FMU.
-const MASK_NEVER: u32 = 0;
+const MASK_ENTER_EVENT_MODE: u32 = CONTINUOUS_TIME_MODE;
+const MASK_UPDATE_DISCRETE_STATES: u32 = EVENT_MODE;
+const MASK_EVALUATE_DISCRETE_STATES: u32 = INITIALIZATION_MODE | EVENT_MODE | CONTINUOUS_TIME_MODE;
+const MASK_ENTER_CONTINUOUS_TIME_MODE: u32 = EVENT_MODE;
+const MASK_COMPLETED_INTEGRATOR_STEP: u32 = CONTINUOUS_TIME_MODE;
+const MASK_SET_TIME: u32 = EVENT_MODE | CONTINUOUS_TIME_MODE;
+const MASK_SET_CONTINUOUS_STATES: u32 = CONTINUOUS_TIME_MODE;
+const MASK_GET_DERIVATIVES: u32 = EVENT_MODE | CONTINUOUS_TIME_MODE | TERMINATED;
+const MASK_GET_STATES: u32 = INITIALIZATION_MODE | EVENT_MODE | CONTINUOUS_TIME_MODE | TERMINATED;
+const MASK_GET_NOMINALS: u32 = INSTANTIATED | EVENT_MODE | CONTINUOUS_TIME_MODE | TERMINATED;
 
 fn with(instance: Fmi3Instance, function: &str, mask: u32, body: impl FnOnce(&mut Instance3) -> Status) -> Fmi3Status {
     unsafe { call(instance, function, mask, body) }
+}
+
+/// Like [`with`] for the functions of one interface type only.
+fn with_interface(
+    instance: Fmi3Instance,
+    function: &str,
+    mask: u32,
+    interface: Interface,
+    body: impl FnOnce(&mut Instance3) -> Status,
+) -> Fmi3Status {
+    unsafe { call_for(instance, function, mask, interface, body) }
 }
 
 #[no_mangle]
@@ -76,15 +96,26 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3InstantiateModelExchange(
-    _instance_name: *const c_char,
-    _token: *const c_char,
+    instance_name: *const c_char,
+    instantiation_token: *const c_char,
     _resource_path: *const c_char,
     _visible: bool,
-    _logging_on: bool,
+    logging_on: bool,
     environment: *mut c_void,
     log_message: Option<LogMessage>,
 ) -> Fmi3Instance {
-    not_provided(log_message, environment, "fmi3InstantiateModelExchange: the FMI 3 FMU is co-simulation only")
+    guard(null_mut(), || {
+        let logger = Logger3 { callback: log_message, environment };
+        let function = "fmi3InstantiateModelExchange";
+        let Some((name, which)) = (unsafe {
+            instantiation_name(&logger, function, "instantiation token", instance_name, instantiation_token)
+        }) else {
+            return null_mut();
+        };
+        let instance = Instance::new(name, which, Interface::ModelExchange, logger, logging_on);
+        instance.log(Status::Ok, "fmi3InstantiateModelExchange: instantiated");
+        Box::into_raw(Box::new(instance)) as Fmi3Instance
+    })
 }
 
 #[no_mangle]
@@ -100,7 +131,11 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     _lock_preemption: *const c_void,
     _unlock_preemption: *const c_void,
 ) -> Fmi3Instance {
-    not_provided(log_message, environment, "fmi3InstantiateScheduledExecution: the FMI 3 FMU is co-simulation only")
+    not_provided(
+        log_message,
+        environment,
+        "fmi3InstantiateScheduledExecution: not provided (model exchange and co-simulation are)",
+    )
 }
 
 fn not_provided(log_message: Option<LogMessage>, environment: *mut c_void, message: &str) -> Fmi3Instance {
@@ -175,13 +210,169 @@ pub extern "C" fn fmi3EnterInitializationMode(
 #[no_mangle]
 pub extern "C" fn fmi3ExitInitializationMode(instance: Fmi3Instance) -> Fmi3Status {
     with(instance, "fmi3ExitInitializationMode", MASK_EXIT_INITIALIZATION_MODE, |instance| {
-        instance.exit_initialization("fmi3ExitInitializationMode", STEP_MODE)
+        // Model exchange goes on in Event Mode, co-simulation (without event mode) in Step Mode.
+        let next = if instance.interface == Interface::ModelExchange { EVENT_MODE } else { STEP_MODE };
+        instance.exit_initialization("fmi3ExitInitializationMode", next)
     })
 }
 
 #[no_mangle]
 pub extern "C" fn fmi3EnterEventMode(instance: Fmi3Instance) -> Fmi3Status {
-    with(instance, "fmi3EnterEventMode", MASK_NEVER, |_| Status::Error)
+    with_interface(instance, "fmi3EnterEventMode", MASK_ENTER_EVENT_MODE, Interface::ModelExchange, |instance| {
+        instance.state = EVENT_MODE;
+        Status::Ok
+    })
+}
+
+// ---- Model exchange ----
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
+    instance: Fmi3Instance,
+    discrete_states_need_update: *mut bool,
+    terminate_simulation: *mut bool,
+    nominals_changed: *mut bool,
+    values_changed: *mut bool,
+    next_event_time_defined: *mut bool,
+    next_event_time: *mut f64,
+) -> Fmi3Status {
+    let function = "fmi3UpdateDiscreteStates";
+    with_interface(instance, function, MASK_UPDATE_DISCRETE_STATES, Interface::ModelExchange, |instance| {
+        // No discrete states, no events: nothing changes.
+        let flags = [
+            discrete_states_need_update,
+            terminate_simulation,
+            nominals_changed,
+            values_changed,
+            next_event_time_defined,
+        ];
+        if flags.iter().any(|f| f.is_null()) || next_event_time.is_null() {
+            return instance.error(&format!("{function}: an output argument is NULL"));
+        }
+        unsafe {
+            for flag in flags {
+                *flag = false;
+            }
+            *next_event_time = 0.0;
+        }
+        Status::Ok
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi3EvaluateDiscreteStates(instance: Fmi3Instance) -> Fmi3Status {
+    with_interface(
+        instance,
+        "fmi3EvaluateDiscreteStates",
+        MASK_EVALUATE_DISCRETE_STATES,
+        Interface::ModelExchange,
+        |_| Status::Ok,
+    )
+}
+
+#[no_mangle]
+pub extern "C" fn fmi3EnterContinuousTimeMode(instance: Fmi3Instance) -> Fmi3Status {
+    let function = "fmi3EnterContinuousTimeMode";
+    with_interface(instance, function, MASK_ENTER_CONTINUOUS_TIME_MODE, Interface::ModelExchange, |instance| {
+        instance.state = CONTINUOUS_TIME_MODE;
+        Status::Ok
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
+    instance: Fmi3Instance,
+    _no_set_fmu_state_prior: bool,
+    enter_event_mode: *mut bool,
+    terminate_simulation: *mut bool,
+) -> Fmi3Status {
+    let function = "fmi3CompletedIntegratorStep";
+    with_interface(instance, function, MASK_COMPLETED_INTEGRATOR_STEP, Interface::ModelExchange, |instance| {
+        match unsafe { (enter_event_mode.as_mut(), terminate_simulation.as_mut()) } {
+            (Some(enter), Some(terminate)) => {
+                (*enter, *terminate) = (false, false);
+                Status::Ok
+            }
+            _ => instance.error(&format!("{function}: enterEventMode or terminateSimulation is NULL")),
+        }
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi3SetTime(instance: Fmi3Instance, time: f64) -> Fmi3Status {
+    with_interface(instance, "fmi3SetTime", MASK_SET_TIME, Interface::ModelExchange, |i| {
+        i.set_time("fmi3SetTime", time)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetContinuousStates(instance: Fmi3Instance, x: *const f64, nx: usize) -> Fmi3Status {
+    let function = "fmi3SetContinuousStates";
+    with_interface(instance, function, MASK_SET_CONTINUOUS_STATES, Interface::ModelExchange, |i| unsafe {
+        i.set_continuous_states(function, slice_argument(x, nx, "continuousStates[]"), nx)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
+    instance: Fmi3Instance,
+    dx: *mut f64,
+    nx: usize,
+) -> Fmi3Status {
+    let function = "fmi3GetContinuousStateDerivatives";
+    with_interface(instance, function, MASK_GET_DERIVATIVES, Interface::ModelExchange, |i| unsafe {
+        i.state_derivatives(function, slice_argument_mut(dx, nx, "derivatives[]"), nx)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetEventIndicators(
+    instance: Fmi3Instance,
+    _indicators: *mut f64,
+    ni: usize,
+) -> Fmi3Status {
+    let function = "fmi3GetEventIndicators";
+    with_interface(instance, function, MASK_GET_STATES, Interface::ModelExchange, |i| i.event_indicators(function, ni))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetContinuousStates(instance: Fmi3Instance, x: *mut f64, nx: usize) -> Fmi3Status {
+    let function = "fmi3GetContinuousStates";
+    with_interface(instance, function, MASK_GET_STATES, Interface::ModelExchange, |i| unsafe {
+        i.continuous_states(function, slice_argument_mut(x, nx, "continuousStates[]"), nx, false)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
+    instance: Fmi3Instance,
+    x: *mut f64,
+    nx: usize,
+) -> Fmi3Status {
+    let function = "fmi3GetNominalsOfContinuousStates";
+    with_interface(instance, function, MASK_GET_NOMINALS, Interface::ModelExchange, |i| unsafe {
+        i.continuous_states(function, slice_argument_mut(x, nx, "nominals[]"), nx, true)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(instance: Fmi3Instance, n: *mut usize) -> Fmi3Status {
+    count(instance, "fmi3GetNumberOfEventIndicators", n, |_| 0)
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(instance: Fmi3Instance, n: *mut usize) -> Fmi3Status {
+    count(instance, "fmi3GetNumberOfContinuousStates", n, |i| i.model.state_count())
+}
+
+fn count(instance: Fmi3Instance, function: &str, n: *mut usize, value: impl Fn(&Instance3) -> usize) -> Fmi3Status {
+    with_interface(instance, function, ANY, Interface::ModelExchange, |i| match unsafe { n.as_mut() } {
+        Some(n) => {
+            *n = value(i);
+            Status::Ok
+        }
+        None => i.error(&format!("{function}: the count's pointer is NULL")),
+    })
 }
 
 #[no_mangle]
@@ -378,7 +569,7 @@ macro_rules! not_supported {
         pub unsafe extern "C" fn $name(instance: Fmi3Instance, $($arg: $ty),*) -> Fmi3Status {
             $(let _ = $arg;)*
             with(instance, stringify!($name), ANY, |instance| {
-                instance.error(concat!(stringify!($name), ": not supported by this co-simulation FMU (no clocks, event mode, states or derivatives)"))
+                instance.error(concat!(stringify!($name), ": not supported by this FMU (no clocks, and no event mode in co-simulation)"))
             })
         }
     )*};
@@ -399,18 +590,6 @@ not_supported! {
     fmi3SetIntervalFraction(vr: *const u32, nvr: usize, counters: *const u64, resolutions: *const u64);
     fmi3SetShiftDecimal(vr: *const u32, nvr: usize, shifts: *const f64);
     fmi3SetShiftFraction(vr: *const u32, nvr: usize, counters: *const u64, resolutions: *const u64);
-    fmi3EvaluateDiscreteStates();
-    fmi3UpdateDiscreteStates(needs_update: *mut bool, terminate: *mut bool, nominals_changed: *mut bool, values_changed: *mut bool, next_defined: *mut bool, next_time: *mut f64);
-    fmi3EnterContinuousTimeMode();
-    fmi3CompletedIntegratorStep(no_prior: bool, enter_event_mode: *mut bool, terminate: *mut bool);
-    fmi3SetTime(time: f64);
-    fmi3SetContinuousStates(x: *const f64, nx: usize);
-    fmi3GetContinuousStateDerivatives(derivatives: *mut f64, nx: usize);
-    fmi3GetEventIndicators(indicators: *mut f64, ni: usize);
-    fmi3GetContinuousStates(x: *mut f64, nx: usize);
-    fmi3GetNominalsOfContinuousStates(nominals: *mut f64, nx: usize);
-    fmi3GetNumberOfEventIndicators(n: *mut usize);
-    fmi3GetNumberOfContinuousStates(n: *mut usize);
     fmi3EnterStepMode();
     fmi3GetOutputDerivatives(vr: *const u32, nvr: usize, orders: *const i32, values: *mut f64, n_values: usize);
     fmi3ActivateModelPartition(clock: u32, time: f64);

@@ -172,6 +172,31 @@ impl<L: Logger> Instance<L> {
     }
 }
 
+/// Like [`call`] for the functions of one interface type only (checked first: the clearer
+/// message).
+/// # Safety
+/// As [`call`].
+pub unsafe fn call_for<L: Logger>(
+    instance: *mut std::ffi::c_void,
+    function: &str,
+    mask: u32,
+    interface: Interface,
+    body: impl FnOnce(&mut Instance<L>) -> Status,
+) -> std::ffi::c_int {
+    unsafe {
+        call(instance, function, state::ANY, |instance: &mut Instance<L>| {
+            if instance.interface != interface {
+                let kind = if interface == Interface::ModelExchange { "model exchange" } else { "co-simulation" };
+                return instance.error(&format!("{function}: only for {kind} instances"));
+            }
+            match instance.check_state(function, mask) {
+                Ok(()) => body(instance),
+                Err(status) => status,
+            }
+        })
+    }
+}
+
 /// Value references passed in, or the name of the argument that was NULL.
 pub type References<'a> = Result<&'a [u32], &'static str>;
 
@@ -615,5 +640,83 @@ impl Snapshot {
             model.check_parameters()?;
         }
         Ok(Snapshot { state, model })
+    }
+}
+
+/// The continuous-state functions of model exchange, the same in both versions.
+impl<L: Logger> Instance<L> {
+    /// Array arguments of the continuous-state functions: `n` must be the model's state count.
+    fn check_state_count(&self, function: &str, n: usize) -> Result<(), Status> {
+        let states = self.model.state_count();
+        if n == states {
+            Ok(())
+        } else {
+            Err(self.error(&format!("{function}: the FMU has {states} continuous states, got {n}")))
+        }
+    }
+
+    /// `*SetTime`.
+    pub fn set_time(&mut self, function: &str, time: f64) -> Status {
+        if !time.is_finite() {
+            return self.error(&format!("{function}: time {time} is not finite"));
+        }
+        self.model.set_time(time);
+        Status::Ok
+    }
+
+    /// `*SetContinuousStates`.
+    pub fn set_continuous_states(&mut self, function: &str, x: Result<&[f64], &str>, n: usize) -> Status {
+        if let Err(status) = self.check_state_count(function, n) {
+            return status;
+        }
+        match x {
+            Err(name) => self.error(&format!("{function}: {name} is NULL")),
+            Ok(x) => match self.model.set_states(x) {
+                Ok(()) => Status::Ok,
+                Err(message) => self.error(&format!("{function}: {message}")),
+            },
+        }
+    }
+
+    /// `fmi2GetDerivatives`, `fmi3GetContinuousStateDerivatives`.
+    pub fn state_derivatives(&mut self, function: &str, dx: Result<&mut [f64], &str>, n: usize) -> Status {
+        if let Err(status) = self.check_state_count(function, n) {
+            return status;
+        }
+        match dx {
+            Err(name) => self.error(&format!("{function}: {name} is NULL")),
+            // No derivatives is no solution: the solver must not go on with stale ones.
+            Ok(dx) => match self.model.derivatives(dx) {
+                Ok(()) => Status::Ok,
+                Err(message) => self.error(&format!("{function}: {message}")),
+            },
+        }
+    }
+
+    /// `*GetContinuousStates` and (`nominals`) `*GetNominalsOfContinuousStates` (all 1).
+    pub fn continuous_states(&self, function: &str, x: Result<&mut [f64], &str>, n: usize, nominals: bool) -> Status {
+        if let Err(status) = self.check_state_count(function, n) {
+            return status;
+        }
+        match x {
+            Err(name) => self.error(&format!("{function}: {name} is NULL")),
+            Ok(x) if nominals => {
+                x.fill(1.0);
+                Status::Ok
+            }
+            Ok(x) => {
+                self.model.states(x);
+                Status::Ok
+            }
+        }
+    }
+
+    /// `*GetEventIndicators`: there are none.
+    pub fn event_indicators(&self, function: &str, n: usize) -> Status {
+        if n == 0 {
+            Status::Ok
+        } else {
+            self.error(&format!("{function}: the FMU has no event indicators, got {n}"))
+        }
     }
 }

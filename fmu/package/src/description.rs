@@ -1,5 +1,5 @@
-//! modelDescription.xml for FMI 2.0 (co-simulation + model exchange) and FMI 3.0
-//! (co-simulation), built from the variable table and serialized with serde_xml_rs.
+//! modelDescription.xml for FMI 2.0 and FMI 3.0 (each co-simulation + model exchange), built
+//! from the variable table and serialized with serde_xml_rs.
 
 use serde::{Deserialize, Serialize};
 
@@ -474,7 +474,7 @@ pub mod fmi2 {
 }
 
 pub mod fmi3 {
-    //! FMI 3.0 co-simulation.
+    //! FMI 3.0 model exchange and co-simulation.
 
     use super::*;
 
@@ -495,6 +495,8 @@ pub mod fmi3 {
         pub generation_date_and_time: Option<String>,
         #[serde(rename = "@variableNamingConvention")]
         pub variable_naming_convention: String,
+        #[serde(rename = "ModelExchange")]
+        pub model_exchange: ModelExchange,
         #[serde(rename = "CoSimulation")]
         pub co_simulation: CoSimulation,
         #[serde(rename = "UnitDefinitions")]
@@ -509,6 +511,22 @@ pub mod fmi3 {
         pub model_variables: ModelVariables,
         #[serde(rename = "ModelStructure")]
         pub model_structure: ModelStructure,
+    }
+
+    #[derive(Serialize, Deserialize, Debug, PartialEq)]
+    pub struct ModelExchange {
+        #[serde(rename = "@modelIdentifier")]
+        pub model_identifier: String,
+        #[serde(rename = "@needsCompletedIntegratorStep")]
+        pub needs_completed_integrator_step: bool,
+        #[serde(rename = "@canGetAndSetFMUState")]
+        pub can_get_and_set_fmu_state: bool,
+        #[serde(rename = "@canSerializeFMUState")]
+        pub can_serialize_fmu_state: bool,
+        #[serde(rename = "@providesDirectionalDerivatives")]
+        pub provides_directional_derivatives: bool,
+        #[serde(rename = "@providesAdjointDerivatives")]
+        pub provides_adjoint_derivatives: bool,
     }
 
     #[derive(Serialize, Deserialize, Debug, PartialEq)]
@@ -641,6 +659,14 @@ pub mod fmi3 {
             generation_tool: rig.generation_tool.clone(),
             generation_date_and_time: rig.generation_date_and_time.clone(),
             variable_naming_convention: "flat".into(),
+            model_exchange: ModelExchange {
+                model_identifier: rig.name.clone(),
+                needs_completed_integrator_step: false,
+                can_get_and_set_fmu_state: true,
+                can_serialize_fmu_state: true,
+                provides_directional_derivatives: rig.model == Model::Rigid,
+                provides_adjoint_derivatives: rig.model == Model::Rigid,
+            },
             co_simulation: CoSimulation {
                 model_identifier: rig.name.clone(),
                 can_handle_variable_communication_step_size: true,
