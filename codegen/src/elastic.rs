@@ -358,3 +358,68 @@ pub fn derive_elastic(rig: &Rig) -> ElasticEquations {
         chain_results,
     }
 }
+
+/// The elastic equations' partial derivatives with respect to the knowns of `elastic_evaluate`:
+/// q, q̇, the slider motion s, ṡ, s̈ and the load, in that order (36 columns); the forces also
+/// with respect to q̈ (6 more columns after them), which the solve for q̈ then carries.
+pub struct ElasticPartials {
+    /// Rows: M's upper triangle in row order (21).
+    pub mass_matrix: Vec<[Expr; 36]>,
+    /// Rows: −R(0).
+    pub generalized_force: [[Expr; 36]; 6],
+    pub tensions: [[Expr; 36]; 6],
+    pub forces: [[Expr; 42]; 6],
+    /// Rows: the length gradients' entries, ∇l_i's k-th in row 6i + k (36).
+    pub length_gradients: Vec<[Expr; 36]>,
+}
+
+/// How many knowns the elastic partials have (q, q̇, s, ṡ, s̈, load).
+pub const ELASTIC_KNOWNS: usize = 36;
+
+impl ElasticPartials {
+    pub fn of(eq: &mut ElasticEquations) -> ElasticPartials {
+        let i = &eq.inputs;
+        let knowns: Vec<Expr> =
+            [i.q, i.q_dot, i.s, i.s_dot, i.s_ddot, i.load].iter().flatten().chain(&i.q_ddot).copied().collect();
+        let mass: Vec<Expr> = upper(&eq.mass_matrix).collect();
+        let gradients: Vec<Expr> = eq.length_gradients.iter().flatten().copied().collect();
+        let g = &mut eq.graph;
+        let zero = g.zero();
+        let mut partials = ElasticPartials {
+            mass_matrix: vec![[zero; 36]; mass.len()],
+            generalized_force: [[zero; 36]; 6],
+            tensions: [[zero; 36]; 6],
+            forces: [[zero; 42]; 6],
+            length_gradients: vec![[zero; 36]; gradients.len()],
+        };
+        for (c, &known) in knowns.iter().enumerate() {
+            let mut d = Derivative::partial(g, known);
+            for (row, &e) in eq.forces.iter().enumerate() {
+                partials.forces[row][c] = d.apply(g, e);
+            }
+            if c >= ELASTIC_KNOWNS {
+                continue;
+            }
+            for (row, &e) in mass.iter().enumerate() {
+                partials.mass_matrix[row][c] = d.apply(g, e);
+            }
+            for (row, &e) in eq.generalized_force.iter().enumerate() {
+                partials.generalized_force[row][c] = d.apply(g, e);
+            }
+            for (row, &e) in eq.tensions.iter().enumerate() {
+                partials.tensions[row][c] = d.apply(g, e);
+            }
+            for (row, &e) in gradients.iter().enumerate() {
+                partials.length_gradients[row][c] = d.apply(g, e);
+            }
+        }
+        partials
+    }
+
+    /// What is computed before the solve for q̈ (the forces' partials read q̈).
+    pub fn first_stage(&self) -> Vec<Expr> {
+        let rows =
+            self.mass_matrix.iter().chain(&self.generalized_force).chain(&self.tensions).chain(&self.length_gradients);
+        rows.flatten().copied().collect()
+    }
+}

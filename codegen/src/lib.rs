@@ -77,8 +77,9 @@ pub fn generate_with(rig: &Rig, source: &str, options: Options) -> Generated {
     let pairing = if options.pair_chains { pairing } else { lanes::Pairing::default() };
     // Added after the pairing: the derivatives are computed one lane wide.
     let derivatives = lagrange::InputDerivatives::of(&mut equations);
-    let elastic = elastic::derive_elastic(rig);
-    let code = emit::emit(rig, &equations, &derivatives, &elastic, &pairing, source);
+    let mut elastic = elastic::derive_elastic(rig);
+    let elastic_partials = elastic::ElasticPartials::of(&mut elastic);
+    let code = emit::emit(rig, &equations, &derivatives, (&elastic, &elastic_partials), &pairing, source);
     let graph = &equations.graph;
     let roots = equations.results();
     let positions: Vec<_> = equations.chains.iter().map(|c| c.s).collect();

@@ -5,7 +5,7 @@
 //! Print the code with `cargo run -p psu6-codegen -- --geometry FILE`.
 
 pub use psu6_kernel as kernel;
-pub use psu6_kernel::{Derivatives, ElasticSolution, PoseError, SliderMotion, Solution};
+pub use psu6_kernel::{Derivatives, ElasticDerivatives, ElasticSolution, PoseError, SliderMotion, Solution};
 
 /// Compiles the generated file `$file` of this package's OUT_DIR as module `$module` over the
 /// kernel, allowing the lints straight-line generated code trips: long literals, the
@@ -26,7 +26,8 @@ macro_rules! generated_module {
         )]
         $vis mod $module {
             use $crate::kernel::{
-                solve_symmetric, solve_transposed, Derivatives, ElasticSolution, Pair, PoseError, SliderMotion, Solution,
+                solve_symmetric, solve_transposed, Derivatives, ElasticDerivatives, ElasticPartials, ElasticSolution, Pair,
+                PoseError, SliderMotion, Solution,
             };
             include!(concat!(env!("OUT_DIR"), "/", $file));
         }

@@ -112,3 +112,80 @@ mod tests {
         assert!(TransposedLu::new(&singular).is_none());
     }
 }
+
+/// ∂/∂ of the elastic results with respect to the knowns of `elastic_evaluate` (q, q̇, the
+/// slider motion s, ṡ, s̈ and the load: 36 columns in that order), completed from the generated
+/// partials: M·q̈ = r gives ∂q̈ = M⁻¹·(∂r − ∂M·q̈), M factorised once, and the slider forces
+/// carry ∂q̈ through their q̈ terms.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ElasticDerivatives {
+    pub q_ddot: [[f64; 36]; 6],
+    pub forces: [[f64; 36]; 6],
+    pub tensions: [[f64; 36]; 6],
+    /// For the natural frequencies: M, its upper triangle's partials (row order), the strut
+    /// length gradients (row i: ∇l_i in q) and their partials (row 6i + k: ∂(∇l_i)_k).
+    pub mass_matrix: [[f64; 6]; 6],
+    pub mass_matrix_partials: [[f64; 36]; 21],
+    pub length_gradients: [[f64; 6]; 6],
+    pub length_gradient_partials: [[f64; 36]; 36],
+}
+
+/// The generated partials [`ElasticDerivatives::new`] completes.
+pub struct ElasticPartials {
+    pub mass_matrix: [[f64; 36]; 21],
+    pub generalized_force: [[f64; 36]; 6],
+    pub tensions: [[f64; 36]; 6],
+    /// With the six columns of q̈ after the 36 knowns.
+    pub forces: [[f64; 42]; 6],
+    pub length_gradients: [[f64; 36]; 36],
+}
+
+impl ElasticDerivatives {
+    /// From M (full), the solved q̈, the length gradients and the partials; None if M is not
+    /// positive definite.
+    #[allow(clippy::needless_range_loop)] // columns of several tables by one index
+    pub fn new(
+        mass_matrix: [[f64; 6]; 6],
+        q_ddot: [f64; 6],
+        length_gradients: [[f64; 6]; 6],
+        partials: &ElasticPartials,
+    ) -> Option<ElasticDerivatives> {
+        let factor = crate::SymmetricFactor::new(&mass_matrix);
+        if !factor.is_positive_definite(&mass_matrix) {
+            return None;
+        }
+        let mut acceleration = [[0.0; 36]; 6];
+        for c in 0..36 {
+            // ∂r − ∂M·q̈, ∂M from its upper triangle.
+            let mut rhs: [f64; 6] = core::array::from_fn(|i| partials.generalized_force[i][c]);
+            let mut k = 0;
+            for row in 0..6 {
+                for column in row..6 {
+                    let dm = partials.mass_matrix[k][c];
+                    rhs[row] -= dm * q_ddot[column];
+                    if column != row {
+                        rhs[column] -= dm * q_ddot[row];
+                    }
+                    k += 1;
+                }
+            }
+            let dq = factor.solve(&rhs);
+            for (row, v) in dq.iter().enumerate() {
+                acceleration[row][c] = *v;
+            }
+        }
+        let forces = core::array::from_fn(|i| {
+            let f = &partials.forces[i];
+            core::array::from_fn(|c| f[c] + (0..6).fold(0.0, |sum, k| sum + f[36 + k] * acceleration[k][c]))
+        });
+        Some(ElasticDerivatives {
+            q_ddot: acceleration,
+            forces,
+            tensions: partials.tensions,
+            mass_matrix,
+            mass_matrix_partials: partials.mass_matrix,
+            length_gradients,
+            length_gradient_partials: partials.length_gradients,
+        })
+    }
+}

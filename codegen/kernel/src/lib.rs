@@ -10,10 +10,10 @@ mod pair;
 mod solve;
 mod symmetric;
 
-pub use derivatives::Derivatives;
+pub use derivatives::{Derivatives, ElasticDerivatives, ElasticPartials};
 pub use pair::Pair;
 pub use solve::{solve_transposed, Real};
-pub use symmetric::solve_symmetric;
+pub use symmetric::{solve_symmetric, SymmetricFactor};
 
 /// Why a state has no valid result; chains are 1-based.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -5,42 +5,71 @@
 /// entry, or if anything is not finite. LDLᵀ needs no square roots and, M being positive
 /// definite, no pivoting: the loops have constant bounds and unroll.
 #[inline(always)]
-#[allow(clippy::needless_range_loop)] // triangular index pairs
 pub fn solve_symmetric(m: &[[f64; 6]; 6], b: &[f64; 6]) -> Option<[f64; 6]> {
-    let mut l = [[0.0; 6]; 6];
-    let mut d = [0.0; 6];
-    for j in 0..6 {
-        let mut pivot = m[j][j];
-        for k in 0..j {
-            pivot -= l[j][k] * l[j][k] * d[k];
-        }
-        d[j] = pivot;
-        let inverse = 1.0 / pivot;
-        for i in j + 1..6 {
-            let mut sum = m[j][i];
+    let factor = SymmetricFactor::new(m);
+    let x = factor.solve(b);
+    (factor.is_positive_definite(m) && x.iter().all(|v| v.is_finite())).then_some(x)
+}
+
+/// M = L·D·Lᵀ of a symmetric 6×6 M, for solves with many right-hand sides.
+#[derive(Clone, Copy, Debug)]
+pub struct SymmetricFactor {
+    l: [[f64; 6]; 6],
+    d: [f64; 6],
+}
+
+impl SymmetricFactor {
+    /// From M's upper triangle; check [`SymmetricFactor::is_positive_definite`] before use.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // triangular index pairs
+    pub fn new(m: &[[f64; 6]; 6]) -> SymmetricFactor {
+        let mut l = [[0.0; 6]; 6];
+        let mut d = [0.0; 6];
+        for j in 0..6 {
+            let mut pivot = m[j][j];
             for k in 0..j {
-                sum -= l[i][k] * l[j][k] * d[k];
+                pivot -= l[j][k] * l[j][k] * d[k];
             }
-            l[i][j] = sum * inverse;
+            d[j] = pivot;
+            let inverse = 1.0 / pivot;
+            for i in j + 1..6 {
+                let mut sum = m[j][i];
+                for k in 0..j {
+                    sum -= l[i][k] * l[j][k] * d[k];
+                }
+                l[i][j] = sum * inverse;
+            }
         }
+        SymmetricFactor { l, d }
     }
-    let mut x = *b;
-    for i in 1..6 {
-        for k in 0..i {
-            x[i] -= l[i][k] * x[k];
+
+    /// Every pivot above 1e-12 of M's largest diagonal entry (false for NaN).
+    #[inline(always)]
+    pub fn is_positive_definite(&self, m: &[[f64; 6]; 6]) -> bool {
+        let largest = (0..6).map(|i| m[i][i].abs()).fold(0.0, f64::max);
+        self.d.iter().all(|&p| p > 1e-12 * largest)
+    }
+
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // triangular index pairs
+    pub fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
+        let (l, d) = (&self.l, &self.d);
+        let mut x = *b;
+        for i in 1..6 {
+            for k in 0..i {
+                x[i] -= l[i][k] * x[k];
+            }
         }
-    }
-    for i in 0..6 {
-        x[i] /= d[i];
-    }
-    for i in (0..5).rev() {
-        for k in i + 1..6 {
-            x[i] -= l[k][i] * x[k];
+        for i in 0..6 {
+            x[i] /= d[i];
         }
+        for i in (0..5).rev() {
+            for k in i + 1..6 {
+                x[i] -= l[k][i] * x[k];
+            }
+        }
+        x
     }
-    let largest = (0..6).map(|i| m[i][i].abs()).fold(0.0, f64::max);
-    let positive = d.iter().all(|&p| p > 1e-12 * largest);
-    (positive && x.iter().all(|v| v.is_finite())).then_some(x)
 }
 
 #[cfg(test)]

@@ -10,12 +10,12 @@ use quote::{format_ident, quote};
 use super::guards::{Guard, GuardKind};
 use super::lower::Body;
 use super::{input_sources, named, Emitter, FunctionSpec};
-use crate::elastic::ElasticEquations;
+use crate::elastic::{ElasticEquations, ElasticPartials};
 use crate::expr::Expr;
 use crate::lanes::Pairing;
 
 /// The elastic functions; with `pair_chains`, matched chains two at a time.
-pub fn functions(rig: &Rig, eq: &ElasticEquations, pair_chains: bool) -> TokenStream {
+pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, pair_chains: bool) -> TokenStream {
     let graph = &eq.graph;
     let mut names = HashMap::new();
     for j in 0..6 {
@@ -110,10 +110,63 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, pair_chains: bool) -> TokenSt
             quote!(Ok([#(#rows),*]))
         },
     );
+    let derivative_roots: Vec<Expr> =
+        eq.acceleration_roots().into_iter().chain(gradients.iter().copied()).chain(partials.first_stage()).collect();
+    let derivatives_fn = emitter.function(
+        &FunctionSpec {
+            signature: quote!(fn elastic_derivatives(
+                q: &[f64; 6],
+                q_dot: &[f64; 6],
+                sliders: &SliderMotion,
+                load: &[f64; 6],
+                platform: &[f64; 10],
+                spring: &[f64; 2],
+            ) -> Result<ElasticDerivatives, PoseError>),
+            doc: " The derivatives of q̈, the slider forces and the tensions with respect to q, q̇, the slider motion and the load, by forward mode on the equations' DAG and the solve for q̈ (see `ElasticDerivatives`); with M and the length gradients' partials for the natural frequencies.",
+            roots: derivative_roots,
+        },
+        |body| {
+            let (mass_matrix, rhs) = mass_matrix_and_rhs(body, eq);
+            let arrays = |body: &mut Body, rows: &[[Expr; 36]]| -> TokenStream {
+                let rows = rows.iter().map(|row| body.array(row));
+                quote!([#(#rows),*])
+            };
+            let (dm, dr, dn, dg) = (
+                arrays(body, &partials.mass_matrix),
+                arrays(body, &partials.generalized_force),
+                arrays(body, &partials.tensions),
+                arrays(body, &partials.length_gradients),
+            );
+            let gradient_rows = gradients.chunks(6).map(|row| body.array(row)).collect::<Vec<_>>();
+            let mut first = TokenStream::new();
+            std::mem::swap(&mut first, &mut body.tokens);
+            let force_roots: Vec<Expr> = partials.forces.iter().flatten().copied().collect();
+            body.extend(&sources, &force_roots);
+            let df = partials.forces.iter().map(|row| body.array(row)).collect::<Vec<_>>();
+            let stage_two = std::mem::replace(&mut body.tokens, first);
+            quote! {
+                #mass_matrix
+                let Some(q_ddot) = solve_symmetric(&mass_matrix, &#rhs) else {
+                    return Err(PoseError::SingularMassMatrix);
+                };
+                #stage_two
+                let partials = ElasticPartials {
+                    mass_matrix: #dm,
+                    generalized_force: #dr,
+                    tensions: #dn,
+                    forces: [#(#df),*],
+                    length_gradients: #dg,
+                };
+                ElasticDerivatives::new(mass_matrix, q_ddot, [#(#gradient_rows),*], &partials)
+                    .ok_or(PoseError::SingularMassMatrix)
+            }
+        },
+    );
     quote! {
         #evaluate
         #acceleration
         #gradients_fn
+        #derivatives_fn
     }
 }
 

@@ -115,7 +115,7 @@ pub fn emit(
     rig: &Rig,
     eq: &Equations,
     derivatives: &InputDerivatives,
-    elastic: &ElasticEquations,
+    elastic: (&ElasticEquations, &crate::elastic::ElasticPartials),
     pairing: &Pairing,
     source: &str,
 ) -> String {
@@ -252,7 +252,7 @@ pub fn emit(
     );
 
     let constants = constants(rig);
-    let elastic = elastic::functions(rig, elastic, !pairing.matching.is_empty());
+    let elastic = elastic::functions(rig, elastic.0, elastic.1, !pairing.matching.is_empty());
     let file = quote! {
         #constants
         #positions

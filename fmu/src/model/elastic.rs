@@ -41,6 +41,9 @@ pub struct ElasticModel {
     inputs_time: f64,
     /// The integrator's next step size (s).
     step_size: f64,
+    /// ∂(unknowns)/∂(states, inputs) at the last valid evaluation, once asked for.
+    derivatives: ElasticOutputDerivatives,
+    derivatives_known: bool,
 }
 
 impl Default for ElasticModel {
@@ -59,6 +62,8 @@ impl Default for ElasticModel {
             started: false,
             inputs_time: 0.0,
             step_size: 0.0,
+            derivatives: ElasticOutputDerivatives([[0.0; COLUMNS]; ROWS_USED]),
+            derivatives_known: false,
         }
     }
 }
@@ -81,6 +86,155 @@ impl Command {
         psu6_equations::slider_motion(&self.q, &self.q_dot, &self.q_ddot)
             .map_err(|e| format!("the commanded pose: {}", describe(&e)))
     }
+}
+
+/// Columns of [`ElasticOutputDerivatives`]: the 12 states, then the 24 inputs.
+const COLUMNS: usize = 36;
+/// Rows: q̈ (6), F (6), N (6), L (6), pose error (6), natural frequencies (6), q̇ (6), q (6).
+const ROWS_USED: usize = 48;
+const ROW_GROUPS: [Key; 8] = [
+    Key::ActualPoseAcceleration,
+    Key::SliderForce,
+    Key::StrutTension,
+    Key::SliderPosition,
+    Key::PoseError,
+    Key::NaturalFrequency,
+    Key::ActualPoseRate,
+    Key::ActualPose,
+];
+
+/// Per value reference, its row (unknowns) or column (knowns) in [`ElasticOutputDerivatives`].
+const DERIVATIVE_ROWS: [u8; elastic::SIGNALS] = {
+    let mut rows = [super::NONE; elastic::SIGNALS];
+    let mut g = 0;
+    while g < ROW_GROUPS.len() {
+        let range = TABLE.range(ROW_GROUPS[g]);
+        let mut k = 0;
+        while k < 6 {
+            rows[range.start + k] = (6 * g + k) as u8;
+            k += 1;
+        }
+        g += 1;
+    }
+    rows
+};
+const DERIVATIVE_COLUMNS: [u8; elastic::SIGNALS] = {
+    let mut columns = [super::NONE; elastic::SIGNALS];
+    let mut k = 0;
+    while k < 12 {
+        columns[elastic::STATES.start + k] = k as u8;
+        k += 1;
+    }
+    let mut k = 0;
+    while k < 24 {
+        columns[elastic::INPUTS.start + k] = (12 + k) as u8;
+        k += 1;
+    }
+    columns
+};
+
+/// ∂(q̈, F, N, L, pose error, natural frequencies, q̇, q)/∂(states, inputs) of the elastic FMU.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct ElasticOutputDerivatives([[f64; COLUMNS]; ROWS_USED]);
+
+impl ElasticOutputDerivatives {
+    /// From the elastic equations' derivatives (knowns q, q̇, s, ṡ, s̈, load) and the rigid
+    /// slider motion's (of the commanded motion, `lead` after the inputs were set).
+    fn fill(
+        &mut self,
+        elastic: &psu6_equations::ElasticDerivatives,
+        rigid: &psu6_equations::Derivatives,
+        stiffness: f64,
+        lead: f64,
+    ) {
+        let rows = &mut self.0;
+        // A row over the elastic knowns, to the states and the inputs.
+        let compose = |partial: &[f64; 36]| -> [f64; COLUMNS] {
+            let mut row = [0.0; COLUMNS];
+            row[..12].copy_from_slice(&partial[..12]);
+            for (m, motion) in rigid.motion.iter().enumerate() {
+                let p = partial[12 + m];
+                if p != 0.0 {
+                    for u in 0..24 {
+                        row[12 + u] += p * motion[u];
+                    }
+                }
+            }
+            for k in 0..6 {
+                row[30 + k] += partial[30 + k];
+            }
+            super::through_extrapolation(&mut row[12..], lead);
+            row
+        };
+        for i in 0..6 {
+            rows[i] = compose(&elastic.q_ddot[i]);
+            rows[6 + i] = compose(&elastic.forces[i]);
+            rows[12 + i] = compose(&elastic.tensions[i]);
+            // L: the rigid slider positions of the commanded pose.
+            let mut commanded = [0.0; COLUMNS];
+            commanded[12..].copy_from_slice(&rigid.motion[i]);
+            super::through_extrapolation(&mut commanded[12..], lead);
+            rows[18 + i] = commanded;
+            // actual − commanded.
+            let mut error = [0.0; COLUMNS];
+            error[i] = 1.0;
+            error[12 + i] = -1.0;
+            super::through_extrapolation(&mut error[12..], lead);
+            rows[24 + i] = error;
+        }
+        for (i, row) in frequency_derivatives(elastic, stiffness).iter().enumerate() {
+            rows[30 + i] = compose(row);
+        }
+        for k in 0..6 {
+            rows[36 + k] = [0.0; COLUMNS];
+            rows[36 + k][6 + k] = 1.0;
+            rows[42 + k] = [0.0; COLUMNS];
+            rows[42 + k][k] = 1.0;
+        }
+    }
+}
+
+/// ∂f_i over the elastic knowns of the natural frequencies f = √λ/2π, K·v = λ·M·v with
+/// K = k·GᵀG (G's rows the strut length gradients): dλ = vᵀ·(dK − λ·dM)·v for an M-normalized v
+/// (where the eigenvalue is simple).
+#[allow(clippy::needless_range_loop)] // columns of several tables by one index
+fn frequency_derivatives(d: &psu6_equations::ElasticDerivatives, stiffness: f64) -> [[f64; 36]; 6] {
+    let mass = Matrix6::from_fn(|i, j| d.mass_matrix[i][j]);
+    let g = Matrix6::from_fn(|i, j| d.length_gradients[i][j]);
+    let stiffness_matrix = stiffness * g.transpose() * g;
+    let mut out = [[0.0; 36]; 6];
+    let Some(cholesky) = (0.5 * (mass + mass.transpose())).cholesky() else { return out };
+    let Some(l_inv) = cholesky.l().try_inverse() else { return out };
+    let reduced = l_inv * stiffness_matrix * l_inv.transpose();
+    let eigen = nalgebra::SymmetricEigen::new(0.5 * (reduced + reduced.transpose()));
+    let mut order: Vec<usize> = (0..6).collect();
+    order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
+    for (rank, &e) in order.iter().enumerate() {
+        let lambda = eigen.eigenvalues[e].max(0.0);
+        let frequency = lambda.sqrt() / (2.0 * std::f64::consts::PI);
+        if frequency <= 0.0 {
+            continue;
+        }
+        let v = l_inv.transpose() * eigen.eigenvectors.column(e);
+        let gv = g * v;
+        for c in 0..36 {
+            let dg = Matrix6::from_fn(|i, k| d.length_gradient_partials[6 * i + k][c]);
+            // vᵀ·dK·v = 2k·(G·v)ᵀ·(dG·v).
+            let dk = 2.0 * stiffness * gv.dot(&(dg * v));
+            let mut dm = Matrix6::zeros();
+            let mut k = 0;
+            for r in 0..6 {
+                for s in r..6 {
+                    dm[(r, s)] = d.mass_matrix_partials[k][c];
+                    dm[(s, r)] = d.mass_matrix_partials[k][c];
+                    k += 1;
+                }
+            }
+            let d_lambda = dk - lambda * v.dot(&(dm * v));
+            out[rank][c] = d_lambda / (8.0 * std::f64::consts::PI * std::f64::consts::PI * frequency);
+        }
+    }
+    out
 }
 
 fn add(a: &[f64; 6], b: &[f64; 6]) -> [f64; 6] {
@@ -225,6 +379,7 @@ impl ElasticModel {
         }
         self.mass_matrix = solution.mass_matrix;
         self.frequencies_current = false;
+        self.derivatives_known = false;
         self.reachable = true;
         let time = self.time();
         Ok(track_stroke(&mut self.outside_stroke, time, &sliders.s))
@@ -342,6 +497,49 @@ impl ElasticModel {
         Ok(())
     }
 
+    /// FMI's directional (or, with `adjoint`, adjoint) derivative of `unknowns` (outputs, state
+    /// derivatives, states) with respect to `knowns` (states, inputs), after initialization.
+    pub fn derivative(
+        &mut self,
+        (unknowns, knowns): (&[u32], &[u32]),
+        seed: &[f64],
+        sensitivity: &mut [f64],
+        adjoint: bool,
+    ) -> Result<(), String> {
+        super::unknown_reference(&DERIVATIVE_ROWS, unknowns, &TABLE, "an output, state or state derivative")?;
+        super::unknown_reference(&DERIVATIVE_COLUMNS, knowns, &TABLE, "a state or an input")?;
+        if !self.started {
+            return Err("derivatives are given after initialization (before it the state follows the inputs)".into());
+        }
+        let d = &self.output_derivatives()?.0;
+        super::contract(d, (&DERIVATIVE_ROWS, &DERIVATIVE_COLUMNS), (unknowns, knowns), (seed, sensitivity), adjoint);
+        Ok(())
+    }
+
+    fn output_derivatives(&mut self) -> Result<&ElasticOutputDerivatives, String> {
+        self.update()?;
+        if !self.reachable {
+            return Err("the inputs or the state have no valid solution, so there are no derivatives".into());
+        }
+        if !self.derivatives_known {
+            let command = self.command();
+            let sliders = command.sliders()?;
+            let (q, q_dot) = self.state();
+            let (load, platform, spring) = self.parameters();
+            let elastic = psu6_equations::elastic_derivatives(&q, &q_dot, &sliders, &load, &platform, &spring)
+                .map_err(|e| format!("the elastic model: {}", describe(&e)))?;
+            // The sliders' motion as the rigid inverse kinematics of the commanded motion.
+            let rigid =
+                psu6_equations::evaluate_derivatives(&command.q, &command.q_dot, &command.q_ddot, &load, &platform)
+                    .map_err(|e| format!("the commanded pose: {}", describe(&e)))?;
+            let lead = self.time() - self.inputs_time;
+            let stiffness = spring[0];
+            self.derivatives.fill(&elastic, &rigid, stiffness, lead);
+            self.derivatives_known = true;
+        }
+        Ok(&self.derivatives)
+    }
+
     /// Checks the parameters before leaving initialization.
     pub fn check_parameters(&self) -> Result<(), String> {
         let [stiffness, damping] = TABLE.read(&self.values, Key::Spring);
@@ -410,6 +608,9 @@ impl ElasticModel {
             outside_stroke: [a, b, c, d, e, f],
             inputs_time,
             step_size,
+            // Evaluated again before they are read, as the outputs.
+            derivatives: ElasticOutputDerivatives([[0.0; COLUMNS]; ROWS_USED]),
+            derivatives_known: false,
         })
     }
 
@@ -420,4 +621,116 @@ impl ElasticModel {
     /// Magic, rig fingerprint, values, inputs' time, step size, flags (reachable, dirty, started, six
     /// outside-stroke).
     pub const SERIALIZED_SIZE: usize = 16 + 16 + 8 * (elastic::SIGNALS + 2) + 3 + 6;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use psu6_model::sample::{random_load, random_motion, SplitMix64};
+
+    fn rig() -> psu6_model::Rig {
+        std::env::var_os("PSU6_GEOMETRY")
+            .map_or_else(psu6_model::Rig::wind_tunnel, |p| psu6_model::Rig::from_file(p).unwrap())
+    }
+
+    /// The unknowns, by value reference: what the derivative tables give rows to.
+    fn unknowns() -> Vec<u32> {
+        (0..elastic::SIGNALS as u32).filter(|&vr| DERIVATIVE_ROWS[vr as usize] != super::super::NONE).collect()
+    }
+
+    fn knowns() -> Vec<u32> {
+        elastic::STATES.chain(elastic::INPUTS).map(|vr| vr as u32).collect()
+    }
+
+    /// The unknowns' values at the model's state and inputs.
+    fn values(model: &mut ElasticModel, unknowns: &[u32]) -> Vec<f64> {
+        let mut out = vec![0.0; unknowns.len()];
+        model.update().unwrap();
+        let mut dx = [0.0; 12];
+        model.derivatives(&mut dx).unwrap();
+        for (v, &vr) in out.iter_mut().zip(unknowns) {
+            *v = model.get_real(vr).unwrap();
+        }
+        out
+    }
+
+    /// Against central differences of the model's own values, states and inputs moved one at
+    /// a time; the adjoint against the transpose.
+    #[test]
+    fn elastic_derivatives_are_central_differences_and_the_adjoint_their_transpose() {
+        if psu6_equations::SPRING_DEFAULT.is_none() {
+            return;
+        }
+        let rig = rig();
+        let mut rng = SplitMix64::new(21);
+        let (unknowns, knowns) = (unknowns(), knowns());
+        let mut worst = 0.0f64;
+        for _ in 0..4 {
+            let motion = random_motion(&rig, &mut rng);
+            let load = random_load(&mut rng, 300.0, 60.0);
+            let mut model = ElasticModel::default();
+            let inputs = psu6_model::signals::rigid::inputs(&motion, &load);
+            let input_refs: Vec<u32> = elastic::INPUTS.map(|vr| vr as u32).collect();
+            model.set_reals(&input_refs, &inputs, Settable::InputsAndParameters).unwrap();
+            model.initialize().unwrap();
+            // A deflected state, so that the struts' dynamics matter.
+            let mut x = [0.0; 12];
+            model.states(&mut x);
+            for (k, v) in x.iter_mut().enumerate() {
+                *v += if k < 6 { 2e-5 } else { 1e-3 } * rng.symmetric();
+            }
+            model.set_states(&x).unwrap();
+            let mut jacobian = vec![vec![0.0; knowns.len()]; unknowns.len()];
+            for (c, &known) in knowns.iter().enumerate() {
+                let mut column = vec![0.0; unknowns.len()];
+                model.derivative((&unknowns, &[known]), &[1.0], &mut column, false).unwrap();
+                for (row, v) in jacobian.iter_mut().zip(&column) {
+                    row[c] = *v;
+                }
+            }
+            for (c, &known) in knowns.iter().enumerate() {
+                let base = model.values[known as usize];
+                let h = 1e-6
+                    * base.abs().max(match c {
+                        0..12 => 1e-2,
+                        30.. => 100.0,
+                        _ => 1.0,
+                    });
+                let at = |delta: f64| {
+                    let mut moved = model;
+                    if c < 12 {
+                        let mut x = x;
+                        x[c] += delta;
+                        moved.set_states(&x).unwrap();
+                    } else {
+                        moved.set_reals(&[known], &[base + delta], Settable::Inputs).unwrap();
+                    }
+                    values(&mut moved, &unknowns)
+                };
+                let (plus, minus) = (at(h), at(-h));
+                for (o, row) in jacobian.iter().enumerate() {
+                    let central = (plus[o] - minus[o]) / (2.0 * h);
+                    let scale = row.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+                    let error = (row[c] - central).abs() / scale;
+                    assert!(
+                        error < 1e-4,
+                        "{} by {}: {} against {central}",
+                        TABLE.name(unknowns[o] as usize).unwrap(),
+                        TABLE.name(known as usize).unwrap(),
+                        row[c]
+                    );
+                    worst = worst.max(error);
+                }
+            }
+            for (o, &unknown) in unknowns.iter().enumerate() {
+                let mut row = vec![0.0; knowns.len()];
+                model.derivative((&[unknown], &knowns), &[1.0], &mut row, true).unwrap();
+                for (c, v) in row.iter().enumerate() {
+                    assert!((v - jacobian[o][c]).abs() <= 1e-12 * jacobian[o][c].abs().max(1e-300));
+                }
+            }
+        }
+        eprintln!("worst |∂ − central difference| {worst:.2e} of each unknown's largest derivative");
+        assert!(worst < 1e-6, "{worst:e}");
+    }
 }

@@ -174,8 +174,8 @@ impl Model {
         })
     }
 
-    /// FMI's directional (or, with `adjoint`, adjoint) derivative of outputs `unknowns` with
-    /// respect to inputs `knowns`; the rigid model only.
+    /// FMI's directional (or, with `adjoint`, adjoint) derivative of `unknowns` with respect to
+    /// `knowns`.
     pub fn derivative(
         &mut self,
         variables: (&[u32], &[u32]),
@@ -183,10 +183,7 @@ impl Model {
         sensitivity: &mut [f64],
         adjoint: bool,
     ) -> Result<(), String> {
-        match self {
-            Model::Rigid(m) => m.derivative(variables, seed, sensitivity, adjoint),
-            Model::Elastic(_) => Err("not provided by the elastic-strut FMU (the rigid FMU provides them)".into()),
-        }
+        either!(self, m => m.derivative(variables, seed, sensitivity, adjoint))
     }
 
     /// Writes `values` to `refs`; Err names the first that cannot be set (those before it are).
@@ -372,6 +369,20 @@ fn describe(error: &PoseError) -> String {
     }
 }
 
+/// A row of derivatives with respect to the pose, rate and acceleration inputs (its first 18
+/// entries) of something computed from the motion extrapolated `lead` seconds: with
+/// q + q̇·τ + ½q̈·τ² and q̇ + q̈·τ the rate and acceleration also act through the pose and rate.
+fn through_extrapolation(row: &mut [f64], lead: f64) {
+    if lead == 0.0 {
+        return;
+    }
+    for k in 0..6 {
+        let (pose, rate) = (row[k], row[6 + k]);
+        row[6 + k] += lead * pose;
+        row[12 + k] += lead * (0.5 * lead * pose + rate);
+    }
+}
+
 /// The commanded pose and rate `lead` seconds after the inputs' time, the acceleration held.
 fn extrapolated(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6], lead: f64) -> ([f64; 6], [f64; 6]) {
     if lead == 0.0 {
@@ -382,6 +393,44 @@ fn extrapolated(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6], lead: f64) ->
         std::array::from_fn(|k| q_dot[k] + lead * q_ddot[k]),
     )
 }
+
+/// `sensitivity` = ∂unknowns/∂knowns · `seed` (or with `adjoint` its transpose applied), from
+/// `matrix` and the rows and columns of value references.
+fn contract<const COLUMNS: usize>(
+    matrix: &[[f64; COLUMNS]],
+    (rows, columns): (&[u8], &[u8]),
+    (unknowns, knowns): (&[u32], &[u32]),
+    (seed, sensitivity): (&[f64], &mut [f64]),
+    adjoint: bool,
+) {
+    let row = |vr: u32| rows[vr as usize] as usize;
+    let column = |vr: u32| columns[vr as usize] as usize;
+    if adjoint {
+        for (out, &known) in sensitivity.iter_mut().zip(knowns) {
+            let column = column(known);
+            *out = unknowns.iter().zip(seed).map(|(&unknown, s)| matrix[row(unknown)][column] * s).sum();
+        }
+    } else {
+        for (out, &unknown) in sensitivity.iter_mut().zip(unknowns) {
+            let row = &matrix[row(unknown)];
+            *out = knowns.iter().zip(seed).map(|(&known, s)| row[column(known)] * s).sum();
+        }
+    }
+}
+
+/// The first of `refs` that `table` has no row or column for (`NONE`), named.
+fn unknown_reference(table: &[u8], refs: &[u32], names: &Table, what: &str) -> Result<(), String> {
+    match refs.iter().find(|&&vr| table.get(vr as usize).is_none_or(|&v| v == NONE)) {
+        None => Ok(()),
+        Some(&vr) => {
+            let name = names.name(vr as usize).map_or_else(|| format!("value reference {vr}"), |n| format!("`{n}`"));
+            Err(format!("{name} is not {what}"))
+        }
+    }
+}
+
+/// No row or column in a derivative table.
+const NONE: u8 = u8::MAX;
 
 /// Whether every value is finite: one pass without an early exit, so that it vectorizes.
 #[inline(always)]

@@ -4,7 +4,7 @@
 
 use super::{
     boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers, real_signal, state_body,
-    state_header, track_stroke, AccessError, Settable,
+    state_header, track_stroke, AccessError, Settable, NONE,
 };
 use nalgebra::Matrix6;
 use psu6_equations::kernel::condition;
@@ -77,14 +77,8 @@ impl OutputDerivatives {
             *row = std::array::from_fn(|u| d.force_derivatives[u][i]);
         }
         rows[24][..6].copy_from_slice(&condition_gradient(&d.jacobian, &d.jacobian_derivatives));
-        if lead != 0.0 {
-            for row in rows.iter_mut() {
-                for k in 0..6 {
-                    let (pose, rate) = (row[k], row[6 + k]);
-                    row[6 + k] += lead * pose;
-                    row[12 + k] += lead * (0.5 * lead * pose + rate);
-                }
-            }
+        for row in rows.iter_mut() {
+            super::through_extrapolation(row, lead);
         }
     }
 }
@@ -124,7 +118,6 @@ const _: () = {
 
 /// Per value reference, its row in [`OutputDerivatives`] (outputs) or its column (inputs);
 /// `NONE` for the others. Tables, so that a directional derivative's lookups cost an index.
-const NONE: u8 = u8::MAX;
 const ROWS: [u8; rigid::SIGNALS] = {
     let sliders = TABLE.range(Key::SliderPosition).start..TABLE.range(Key::SliderForce).end;
     let mut rows = [NONE; rigid::SIGNALS];
@@ -145,23 +138,6 @@ const COLUMNS: [u8; rigid::SIGNALS] = {
     }
     columns
 };
-
-/// The row of Real output `vr` in [`OutputDerivatives`].
-#[inline]
-fn output_row(vr: u32) -> Option<usize> {
-    ROWS.get(vr as usize).filter(|&&row| row != NONE).map(|&row| row as usize)
-}
-
-/// The column of input `vr` in [`OutputDerivatives`].
-#[inline]
-fn input_column(vr: u32) -> Option<usize> {
-    COLUMNS.get(vr as usize).filter(|&&column| column != NONE).map(|&column| column as usize)
-}
-
-fn name_of(vr: u32) -> String {
-    let vr = vr as usize;
-    TABLE.name(vr).map_or_else(|| format!("value reference {vr}"), |name| format!("`{name}`"))
-}
 
 /// The exact 2-norm condition number: the kernel's certified method, or an SVD where it finds
 /// no certificate (top singular values too close to separate cheaply).
@@ -264,25 +240,10 @@ impl RigidModel {
         adjoint: bool,
     ) -> Result<(), String> {
         // Checked first, so that an error leaves `sensitivity` alone; no allocation.
-        if let Some(&vr) = unknowns.iter().find(|&&vr| output_row(vr).is_none()) {
-            return Err(format!("{} is not a Real output (derivatives are of the outputs)", name_of(vr)));
-        }
-        if let Some(&vr) = knowns.iter().find(|&&vr| input_column(vr).is_none()) {
-            return Err(format!("{} is not an input (derivatives are with respect to the 24 inputs)", name_of(vr)));
-        }
-        let (row, column) = (|vr| output_row(vr).unwrap_or(0), |vr| input_column(vr).unwrap_or(0));
+        super::unknown_reference(&ROWS, unknowns, &TABLE, "a Real output (derivatives are of the outputs)")?;
+        super::unknown_reference(&COLUMNS, knowns, &TABLE, "an input (derivatives are with respect to the 24 inputs)")?;
         let d = &self.output_derivatives()?.0;
-        if adjoint {
-            for (out, &known) in sensitivity.iter_mut().zip(knowns) {
-                let column = column(known);
-                *out = unknowns.iter().zip(seed).map(|(&unknown, s)| d[row(unknown)][column] * s).sum();
-            }
-        } else {
-            for (out, &unknown) in sensitivity.iter_mut().zip(unknowns) {
-                let row = &d[row(unknown)];
-                *out = knowns.iter().zip(seed).map(|(&known, s)| row[column(known)] * s).sum();
-            }
-        }
+        super::contract(d, (&ROWS, &COLUMNS), (unknowns, knowns), (seed, sensitivity), adjoint);
         Ok(())
     }
 
