@@ -1,14 +1,15 @@
-"""Directional and adjoint derivatives through fmpy: against central differences of the FMU's
-own outputs at random states, the adjoint against the transpose, and ModelStructure's declared
-dependencies against the derivatives' sparsity."""
+"""Directional and adjoint derivatives through fmpy: against central differences of the FMUs'
+own outputs (and, for the elastic one, state derivatives) at random states, the adjoint against
+the transpose, and ModelStructure's declared dependencies against the derivatives' sparsity."""
 
+import ctypes
 import xml.etree.ElementTree as ET
 import zipfile
 
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Model, FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
 from conftest import FMU_DIR, INPUTS, OUTPUT_GROUPS
@@ -142,12 +143,69 @@ def test_the_adjoint_is_the_transpose(tmp_path):
     fmu.close()
 
 
-def test_the_elastic_fmu_declares_none_and_refuses(tmp_path):
+def declared_derivatives(path):
+    """Per state derivative's name, the names its FMI 2 <Derivatives> entry lists."""
+    root = ET.fromstring(zipfile.ZipFile(path).read("modelDescription.xml"))
+    names = [v.get("name") for v in root.find("ModelVariables")]
+    return {
+        names[int(u.get("index")) - 1]: {names[int(d) - 1] for d in u.get("dependencies", "").split()}
+        for u in root.find("ModelStructure").find("Derivatives")
+    }
+
+
+def test_elastic_derivatives_equal_central_differences_and_the_declared_sparsity(tmp_path):
+    """FMI 2 model exchange, where the states are knowns too: at deflected states, the outputs'
+    and the state derivatives' derivatives with respect to the states and the inputs."""
     path = FMU_DIR / "wind_tunnel_elastic.fmu"
     md = read_model_description(path)
-    assert not md.coSimulation.providesDirectionalDerivative
-    assert read_model_description(FMU_DIR / "wind_tunnel.fmu").coSimulation.providesDirectionalDerivative
-    fmu = Fmu(path, tmp_path)
-    with pytest.raises(Exception, match="-3|3|Error|error"):
-        fmu.fmu.getDirectionalDerivative([fmu.vr["F1"]], [fmu.vr["x"]], [1.0])
-    fmu.close()
+    assert md.modelExchange.providesDirectionalDerivative and md.coSimulation.providesDirectionalDerivative
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    states = [v.name for v in md.modelVariables if v.name.startswith("actual_") and not v.name.endswith("_ddot")]
+    outputs = [v.name for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
+    derivatives = [n for n in declared_derivatives(path)]
+    unknowns, knowns = outputs + derivatives, states + INPUTS
+    fmu = FMU2Model(guid=md.guid, unzipDirectory=extract(path, unzipdir=tmp_path / "elastic"),
+                    modelIdentifier=md.modelExchange.modelIdentifier, instanceName="d")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    rng = np.random.default_rng(12)
+    values = random_inputs(rng)
+    fmu.setReal([vr[n] for n in values], list(values.values()))
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.newDiscreteStates()
+    fmu.enterContinuousTimeMode()
+    x = (ctypes.c_double * 12)()
+    fmu.getContinuousStates(x, 12)
+    deflected = np.array(x) + np.concatenate([2e-5 * rng.normal(size=6), 1e-3 * rng.normal(size=6)])
+
+    def at(state, inputs):
+        fmu.setContinuousStates((ctypes.c_double * 12)(*state), 12)
+        fmu.setReal([vr[n] for n in inputs], list(inputs.values()))
+        return np.array(fmu.getReal([vr[n] for n in unknowns]))
+
+    at(deflected, values)
+    refs_unknown, refs_known = [vr[n] for n in unknowns], [vr[n] for n in knowns]
+    analytic = np.array([fmu.getDirectionalDerivative(refs_unknown, [k], [1.0]) for k in refs_known]).T
+    numeric = []
+    for c, name in enumerate(knowns):
+        if c < 12:
+            h = 1e-6 * max(abs(deflected[c]), 1e-2)
+            step = np.eye(12)[c] * h
+            up, down = at(deflected + step, values), at(deflected - step, values)
+        else:
+            h = 1e-6 * max(abs(values[name]), 100.0 if name.startswith("load") else 1.0)
+            up, down = at(deflected, {**values, name: values[name] + h}), at(deflected, {**values, name: values[name] - h})
+        numeric.append((up - down) / (2 * h))
+    at(deflected, values)
+    numeric = np.array(numeric).T
+    scale = np.maximum(np.abs(analytic).max(axis=1, keepdims=True), 1e-300)
+    worst = float((np.abs(analytic - numeric) / scale).max())
+    print(f"elastic: worst |∂ − central difference| {worst:.2e} of each unknown's largest derivative")
+    assert worst < 1e-6
+    declared = {**declared_dependencies(path), **declared_derivatives(path)}
+    for o, unknown in enumerate(unknowns):
+        moved = {knowns[c] for c in range(len(knowns)) if abs(analytic[o, c]) > 1e-13 * scale[o, 0]}
+        assert moved == declared[unknown], f"{unknown}: declared {sorted(declared[unknown])}, moving {sorted(moved)}"
+    fmu.terminate()
+    fmu.freeInstance()
