@@ -62,7 +62,8 @@ fn inputs(k: usize, out: &mut [f64]) {
 unsafe extern "C" fn quiet3(_: *mut c_void, _: c_int, _: *const c_char, _: *const c_char) {}
 
 /// 199 FMI 2 co-simulation steps of `which`'s model: set every input, doStep, get every Real
-/// output (the elastic natural frequencies, computed when read, among them) and the Booleans.
+/// output (the elastic natural frequencies, computed when read, among them) and the Booleans,
+/// and the outputs' directional derivative along one input.
 fn fmi2_steps_do_not_allocate(which: Which) {
     use crate::fmi2::*;
     let c = instantiate_quietly(which, "alloc");
@@ -75,12 +76,17 @@ fn fmi2_steps_do_not_allocate(which: Which) {
         refs(which, Role::Output, Kind::Boolean),
     );
     let (mut values, mut outputs, mut flags) = (vec![0.0; input_refs.len()], vec![0.0; output_refs.len()], vec![0; 2]);
+    let mut sensitivity = vec![0.0; output_refs.len()];
     let mut step = |k: usize| unsafe {
         inputs(k, &mut values);
         assert_eq!(fmi2SetReal(c, input_refs.as_ptr(), input_refs.len(), values.as_ptr()), 0);
         assert_eq!(fmi2DoStep(c, k as f64 * 1e-3, 1e-3, 1), 0);
         assert_eq!(fmi2GetReal(c, output_refs.as_ptr(), output_refs.len(), outputs.as_mut_ptr()), 0);
         assert_eq!(fmi2GetBoolean(c, booleans.as_ptr(), booleans.len(), flags.as_mut_ptr()), 0);
+        let (n, known) = (output_refs.len(), input_refs[k % input_refs.len()]);
+        let status =
+            fmi2GetDirectionalDerivative(c, output_refs.as_ptr(), n, &known, 1, &1.0, sensitivity.as_mut_ptr());
+        assert_eq!(status, 0);
     };
     step(0);
     let before = allocations();

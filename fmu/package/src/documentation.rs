@@ -17,7 +17,12 @@ Lagrange equations generated for this rig. The outputs are algebraic functions o
 there are no states. In co-simulation the inputs held over a step [t, t+h] are the motion at its start:
 the outputs after the step are those of the commanded motion extrapolated to t+h (pose
 q + q̇·h + ½·q̈·h², rate q̇ + q̈·h), so they describe the time they are reported at. With zero rates and
-accelerations they are those of the inputs held.</p>"#
+accelerations they are those of the inputs held.</p>
+<p>Directional and adjoint derivatives of the 25 Real outputs with respect to the 24 inputs are exact:
+generated from the same equations (forward mode), the forces' through the solve, the condition
+number's from the Jacobian's extreme singular vectors. <code>jacobian_condition</code> is the exact
+2-norm condition number, computed when it is read. ModelStructure lists the inputs each output
+depends on as the generator reads them off the equations.</p>"#
         }
         Model::Elastic => {
             r#"<p>The paper's simplified flexible dynamics: the struts are axial springs and dampers (stiffness
@@ -34,7 +39,11 @@ elastic equilibrium that supplies exactly the commanded acceleration (no start-u
 In model exchange the importer integrates the states. In co-simulation the FMU integrates them over
 each step [t, t+h] with an embedded Runge–Kutta 5(4) method (relative accuracy
 <code>integrator_tolerance</code>, default 1e-6), the commanded motion extrapolated from the inputs at
-t (pose q + q̇·τ + ½·q̈·τ², rate q̇ + q̈·τ); the outputs after the step are those at t+h.</p>"#
+t (pose q + q̇·τ + ½·q̈·τ², rate q̇ + q̈·τ); the outputs after the step are those at t+h.</p>
+<p>After initialization, directional and adjoint derivatives of the outputs, states and state
+derivatives with respect to the states and the inputs are exact: generated from the same equations
+(forward mode) through the solve for the acceleration, the natural frequencies' from their
+eigenvectors (where they are simple).</p>"#
         }
     }
 }

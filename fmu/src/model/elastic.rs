@@ -207,8 +207,8 @@ fn frequency_derivatives(d: &psu6_equations::ElasticDerivatives, stiffness: f64)
     let Some(l_inv) = cholesky.l().try_inverse() else { return out };
     let reduced = l_inv * stiffness_matrix * l_inv.transpose();
     let eigen = nalgebra::SymmetricEigen::new(0.5 * (reduced + reduced.transpose()));
-    let mut order: Vec<usize> = (0..6).collect();
-    order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
+    let mut order: [usize; 6] = std::array::from_fn(|k| k);
+    order.sort_unstable_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
     for (rank, &e) in order.iter().enumerate() {
         let lambda = eigen.eigenvalues[e].max(0.0);
         let frequency = lambda.sqrt() / (2.0 * std::f64::consts::PI);
