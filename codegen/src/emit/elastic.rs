@@ -62,11 +62,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
         |body| {
             let (mass_matrix, rhs) = mass_matrix_and_rhs(body, eq);
             let tensions = body.array(&eq.tensions);
-            let mut second = TokenStream::new();
-            std::mem::swap(&mut second, &mut body.tokens);
-            body.extend(&sources, &eq.forces);
-            let forces = body.array(&eq.forces);
-            let stage_two = std::mem::replace(&mut body.tokens, second);
+            let (stage_two, forces) = after_the_solve(body, &sources, &eq.forces, |body| body.array(&eq.forces));
             quote! {
                 #mass_matrix
                 let Some(q_ddot) = solve_symmetric(&mass_matrix, &#rhs) else {
@@ -138,12 +134,10 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
                 arrays(body, &partials.length_gradients),
             );
             let gradient_rows = gradients.chunks(6).map(|row| body.array(row)).collect::<Vec<_>>();
-            let mut first = TokenStream::new();
-            std::mem::swap(&mut first, &mut body.tokens);
             let force_roots: Vec<Expr> = partials.forces.iter().flatten().copied().collect();
-            body.extend(&sources, &force_roots);
-            let df = partials.forces.iter().map(|row| body.array(row)).collect::<Vec<_>>();
-            let stage_two = std::mem::replace(&mut body.tokens, first);
+            let (stage_two, df) = after_the_solve(body, &sources, &force_roots, |body| {
+                partials.forces.iter().map(|row| body.array(row)).collect::<Vec<_>>()
+            });
             quote! {
                 #mass_matrix
                 let Some(q_ddot) = solve_symmetric(&mass_matrix, &#rhs) else {
@@ -168,6 +162,20 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
         #gradients_fn
         #derivatives_fn
     }
+}
+
+/// The `let`s of `roots`, which read q̈ and so come after the solve for it, apart from the first
+/// stage's (the body keeps those), and what `read` makes of them.
+fn after_the_solve<T>(
+    body: &mut Body,
+    sources: &HashMap<Expr, TokenStream>,
+    roots: &[Expr],
+    read: impl FnOnce(&mut Body) -> T,
+) -> (TokenStream, T) {
+    let first = std::mem::take(&mut body.tokens);
+    body.extend(sources, roots);
+    let value = read(body);
+    (std::mem::replace(&mut body.tokens, first), value)
 }
 
 /// `let mass_matrix = [...];` (the upper triangle mirrored) and the right-hand side −R(0).
