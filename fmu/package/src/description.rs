@@ -367,6 +367,8 @@ pub mod fmi2 {
         pub index: u32,
         #[serde(rename = "@dependencies")]
         pub dependencies: String,
+        #[serde(rename = "@dependenciesKind")]
+        pub dependencies_kind: String,
     }
 
     pub fn model_description(rig: &Rig) -> ModelDescription {
@@ -381,6 +383,8 @@ pub mod fmi2 {
                     .map(index)
                     .collect::<Vec<_>>(),
             ),
+            dependencies_kind: variables::dependency_kinds(rig.model, v, at_initialization, &rig.dependencies)
+                .join(" "),
         };
         let outputs = Unknowns {
             unknowns: table.iter().filter(|v| v.causality == Causality::Output).map(|v| unknown(v, false)).collect(),
@@ -635,6 +639,8 @@ pub mod fmi3 {
         pub value_reference: u32,
         #[serde(rename = "@dependencies")]
         pub dependencies: String,
+        #[serde(rename = "@dependenciesKind")]
+        pub dependencies_kind: String,
     }
 
     pub fn model_description(rig: &Rig) -> ModelDescription {
@@ -643,6 +649,8 @@ pub mod fmi3 {
         let dependency = |v: &Variable, at_initialization| Dependency {
             value_reference: v.value_reference,
             dependencies: ints(&variables::dependencies(rig.model, v, at_initialization, &rig.dependencies)),
+            dependencies_kind: variables::dependency_kinds(rig.model, v, at_initialization, &rig.dependencies)
+                .join(" "),
         };
         let mut unknowns: Vec<Unknown> = outputs().map(|v| Unknown::Output(dependency(v, false))).collect();
         let mut derivatives: Vec<&Variable> = table.iter().filter(|v| v.derivative_of.is_some()).collect();

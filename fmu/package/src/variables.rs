@@ -113,6 +113,22 @@ pub fn is_unknown(v: &Variable) -> bool {
     v.causality == Causality::Output || v.derivative_of.is_some()
 }
 
+/// How an unknown depends on each of its [`dependencies`] (ModelStructure's `dependenciesKind`):
+/// "constant" where the factor is a constant (a pose error on its actual and commanded pose, a
+/// state's derivative that is itself a state), "dependent" otherwise.
+pub fn dependency_kinds(
+    model: Model,
+    v: &Variable,
+    at_initialization: bool,
+    exact: &Dependencies,
+) -> Vec<&'static str> {
+    let linear = !at_initialization && (v.is_state || v.name.starts_with("pose_error_"));
+    dependencies(model, v, at_initialization, exact)
+        .iter()
+        .map(|_| if linear { "constant" } else { "dependent" })
+        .collect()
+}
+
 /// Per unknown's name, the names of the signals (inputs, states, parameters) it depends on.
 pub type Dependencies = BTreeMap<String, BTreeSet<String>>;
 

@@ -146,4 +146,32 @@ fn outputs_depend_on_what_they_are_computed_from() {
     let (y, z_dot, mass) = (index_of("y"), index_of("z_dot"), index_of("platform_mass"));
     assert_eq!(deps("L1_dot", &md.model_structure.outputs), format!("{y} {z_dot}"));
     assert_eq!(deps("L1_dot", &md.model_structure.initial_unknowns), format!("{y} {z_dot} {mass}"));
+    let kinds = md.model_structure.outputs.unknowns.iter().find(|u| u.index == index_of("L1_dot")).unwrap();
+    assert_eq!(kinds.dependencies_kind, "dependent dependent");
+}
+
+#[test]
+fn a_pose_error_depends_on_its_poses_with_constant_factors() {
+    let mut elastic = rig();
+    elastic.model = Model::Elastic;
+    elastic.parameter_starts = vec![20.0, 0.05, 0.0, -0.03, 0.5, 2.0, 2.3, 0.0, -0.08, 0.0, 3.45e7, 200.0, 1e-6];
+    let names = |names: &[&str]| names.iter().map(|n| n.to_string()).collect();
+    elastic.dependencies.insert("pose_error_x".into(), names(&["x", "actual_x"]));
+    let md = fmi3::model_description(&elastic);
+    let vr = |name: &str| table(Model::Elastic).iter().find(|v| v.name == name).unwrap().value_reference;
+    let kinds: Vec<(&str, &str)> = md
+        .model_structure
+        .unknowns
+        .iter()
+        .filter_map(|u| match u {
+            fmi3::Unknown::Output(d) if d.value_reference == vr("pose_error_x") => Some(("output", d)),
+            fmi3::Unknown::InitialUnknown(d) if d.value_reference == vr("pose_error_x") => Some(("initial", d)),
+            _ => None,
+        })
+        .map(|(what, d)| (what, d.dependencies_kind.as_str()))
+        .collect();
+    // At initialization the actual pose is the quasi-static start of the inputs and parameters.
+    assert_eq!(kinds[0], ("output", "constant constant"));
+    assert_eq!(kinds[1].0, "initial");
+    assert!(kinds[1].1.split(' ').all(|k| k == "dependent"), "{kinds:?}");
 }
