@@ -65,7 +65,7 @@ enum Via {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Generate, build and package the FMI 2.0 (CS + ME) and FMI 3.0 (CS) FMUs.
+    /// Generate, build and package the FMI 2.0 and FMI 3.0 FMUs (each CS + ME).
     #[command(after_help = EXAMPLES)]
     Fmu {
         /// Geometry file [default: model/geometry/wind_tunnel.toml of the workspace].

@@ -1,6 +1,6 @@
 //! `psu6 fmu`: builds the FMU library for a geometry (cargo, with `PSU6_GEOMETRY`) and writes
-//! `<name>.fmu` (FMI 2.0, co-simulation + model exchange) and `<name>_fmi3.fmu` (FMI 3.0
-//! co-simulation).
+//! `<name>.fmu` (FMI 2.0) and `<name>_fmi3.fmu` (FMI 3.0), each co-simulation + model
+//! exchange.
 
 use std::fmt;
 use std::io::{BufRead, BufReader, Write};
