@@ -406,8 +406,8 @@ impl Table {
     /// The name and value of the first non-finite value of `groups` (each a group's values in
     /// member order), for messages about overflowing results.
     pub fn first_non_finite(&self, groups: &[(Key, &[f64])]) -> Option<(String, f64)> {
-        // One pass without an early exit first (it vectorizes): the usual case costs no search.
-        if groups.iter().all(|(_, values)| values.iter().fold(true, |finite, v| finite & v.is_finite())) {
+        // The usual case, everything finite, costs no search.
+        if groups.iter().all(|(_, values)| all_finite(values)) {
             return None;
         }
         groups.iter().find_map(|&(key, values)| {
@@ -420,6 +420,12 @@ impl Table {
     pub fn find(&self, name: &str) -> Option<usize> {
         (0..self.len()).find(|&i| self.name(i).as_deref() == Some(name))
     }
+}
+
+/// Whether every value is finite: one pass without an early exit, so that it vectorizes.
+#[inline(always)]
+pub fn all_finite(values: &[f64]) -> bool {
+    values.iter().fold(true, |finite, v| finite & v.is_finite())
 }
 
 fn axis_meaning(group: &Group, member: usize) -> String {

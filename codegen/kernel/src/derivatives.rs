@@ -61,8 +61,7 @@ impl TransposedLu {
             let pivot = (k + 1..6).fold(k, |best, r| if lu[r][k].abs() > lu[best][k].abs() { r } else { best });
             lu.swap(k, pivot);
             rows.swap(k, pivot);
-            // The same test as the forces' solve: a pivot at most 1e-12 of the largest entry.
-            // NaN fails it too.
+            // Singular: a pivot at most 1e-12 of J's largest entry (NaN fails the test too).
             if lu[k][k].abs().partial_cmp(&(1e-12 * largest)) != Some(core::cmp::Ordering::Greater) {
                 return None;
             }

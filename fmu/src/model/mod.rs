@@ -432,18 +432,12 @@ fn unknown_reference(table: &[u8], refs: &[u32], names: &Table, what: &str) -> R
 /// No row or column in a derivative table.
 const NONE: u8 = u8::MAX;
 
-/// Whether every value is finite: one pass without an early exit, so that it vectorizes.
-#[inline(always)]
-pub(crate) fn all_finite(values: &[f64]) -> bool {
-    values.iter().fold(true, |finite, v| finite & v.is_finite())
-}
-
 /// The first non-finite input named, before the motion is extrapolated (which would spread a
 /// NaN rate into the pose and name the pose). Inlined, so that the table's ranges are constants.
 #[inline(always)]
 fn check_inputs(table: &Table, values: &[f64]) -> Result<(), String> {
     use signals::Key;
-    if all_finite(&values[table.range(Key::Pose).start..table.range(Key::Load).end]) {
+    if signals::all_finite(&values[table.range(Key::Pose).start..table.range(Key::Load).end]) {
         return Ok(());
     }
     let groups =
