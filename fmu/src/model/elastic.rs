@@ -598,19 +598,18 @@ impl ElasticModel {
             return Err(format!("the integrator's step size {step_size} is negative"));
         }
         let [reachable, _, started, a, b, c, d, e, f] = read_flags::<9>(flags)?;
+        // The mass matrix, natural frequencies and derivatives are evaluated again before they
+        // are read, as the outputs.
+        let outside_stroke = [a, b, c, d, e, f];
         Ok(ElasticModel {
             values,
             reachable,
             dirty: true,
             started,
-            frequencies_current: false,
-            mass_matrix: [[0.0; 6]; 6],
-            outside_stroke: [a, b, c, d, e, f],
+            outside_stroke,
             inputs_time,
             step_size,
-            // Evaluated again before they are read, as the outputs.
-            derivatives: ElasticOutputDerivatives([[0.0; COLUMNS]; ROWS_USED]),
-            derivatives_known: false,
+            ..Self::default()
         })
     }
 

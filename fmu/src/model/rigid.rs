@@ -60,6 +60,15 @@ impl Default for RigidModel {
     }
 }
 
+/// The generated functions' arguments at the model's time.
+struct Arguments<'a> {
+    q: [f64; 6],
+    q_dot: [f64; 6],
+    q_ddot: &'a [f64; 6],
+    load: &'a [f64; 6],
+    platform: &'a [f64; 10],
+}
+
 /// ∂y/∂u of the 25 Real outputs y (slider positions, velocities, accelerations, forces, the
 /// condition number) for the 24 inputs u, in table order.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -187,13 +196,8 @@ impl RigidModel {
         self.dirty = false;
         self.reachable = false;
         check_inputs(&TABLE, &self.values)?;
-        // Borrowed where they are, not copied: this is the step's hot path.
-        let group = |key| -> &[f64; 6] { self.values[TABLE.range(key)].first_chunk().expect("six members") };
-        let (q, q_dot, q_ddot, load) =
-            (group(Key::Pose), group(Key::PoseRate), group(Key::PoseAcceleration), group(Key::Load));
-        let (q, q_dot) = extrapolated(q, q_dot, q_ddot, self.time() - self.inputs_time);
-        let platform: &[f64; 10] = self.values[TABLE.range(Key::Platform)].first_chunk().expect("ten members");
-        let result = psu6_equations::evaluate(&q, &q_dot, q_ddot, load, platform);
+        let a = self.arguments();
+        let result = psu6_equations::evaluate(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform);
         let Solution { s, s_dot, s_ddot, jacobian, determinant, forces } = match &result {
             Ok(solution) => solution,
             Err(e) => return Err(describe(e)),
@@ -229,6 +233,17 @@ impl RigidModel {
         Ok(track_stroke(&mut self.outside_stroke, time, s))
     }
 
+    /// What the generated functions read: the commanded motion extrapolated from the inputs'
+    /// time to now, the acceleration, the load and the platform (borrowed where they are, not
+    /// copied: this is the step's hot path).
+    fn arguments(&self) -> Arguments<'_> {
+        let group = |key| -> &[f64; 6] { self.values[TABLE.range(key)].first_chunk().expect("six members") };
+        let (q, q_dot, q_ddot) = (group(Key::Pose), group(Key::PoseRate), group(Key::PoseAcceleration));
+        let (q, q_dot) = extrapolated(q, q_dot, q_ddot, self.time() - self.inputs_time);
+        let platform = self.values[TABLE.range(Key::Platform)].first_chunk().expect("ten members");
+        Arguments { q, q_dot, q_ddot, load: group(Key::Load), platform }
+    }
+
     /// ∂(output `unknowns`)/∂(input `knowns`) times `seed` (one per known), into `sensitivity`
     /// (one per unknown): FMI's directional derivative. `adjoint` swaps the roles: `seed` per
     /// unknown, `sensitivity` per known, the transposed Jacobian applied.
@@ -254,22 +269,13 @@ impl RigidModel {
             return Err("the inputs have no valid solution, so there are no derivatives".into());
         }
         if !self.derivatives_known {
-            let group = |key| -> &[f64; 6] { self.values[TABLE.range(key)].first_chunk().expect("six members") };
-            let lead = self.time() - self.inputs_time;
-            let (q, q_dot) = extrapolated(group(Key::Pose), group(Key::PoseRate), group(Key::PoseAcceleration), lead);
-            let platform: &[f64; 10] = self.values[TABLE.range(Key::Platform)].first_chunk().expect("ten members");
-            let result = psu6_equations::evaluate_derivatives(
-                &q,
-                &q_dot,
-                group(Key::PoseAcceleration),
-                group(Key::Load),
-                platform,
-            );
+            let a = self.arguments();
+            let result = psu6_equations::evaluate_derivatives(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform);
             let d = match &result {
                 Ok(d) => d,
                 Err(e) => return Err(describe(e)),
             };
-            self.derivatives.fill(d, lead);
+            self.derivatives.fill(d, self.time() - self.inputs_time);
             self.derivatives_known = true;
         }
         Ok(&self.derivatives)
@@ -327,20 +333,10 @@ impl RigidModel {
         let (values, rest) = read_numbers::<{ rigid::SIGNALS }>(&TABLE, body, (0, ""))?;
         let ([inputs_time], flags) = read_numbers::<1>(&TABLE, rest, (rigid::SIGNALS, "the inputs' time"))?;
         let [reachable, _, a, b, c, d, e, f] = read_flags::<8>(flags)?;
-        // The Jacobian is not stored: `dirty` has the outputs evaluated again before a read.
-        let (jacobian, condition_known) = ([[0.0; 6]; 6], true);
+        // The Jacobian and derivatives are not stored: `dirty` has the outputs evaluated again
+        // before a read.
         let outside_stroke = [a, b, c, d, e, f];
-        Ok(RigidModel {
-            values,
-            reachable,
-            dirty: true,
-            outside_stroke,
-            jacobian,
-            condition_known,
-            derivatives: OutputDerivatives([[0.0; 24]; 25]),
-            derivatives_known: false,
-            inputs_time,
-        })
+        Ok(RigidModel { values, reachable, dirty: true, outside_stroke, inputs_time, ..RigidModel::default() })
     }
 
     /// Each signal's role and type by value reference.
