@@ -48,14 +48,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
     let first = eq.first_stage();
     let evaluate = emitter.function(
         &FunctionSpec {
-            signature: quote!(fn elastic_evaluate(
-                q: &[f64; 6],
-                q_dot: &[f64; 6],
-                sliders: &SliderMotion,
-                load: &[f64; 6],
-                platform: &[f64; 10],
-                spring: &[f64; 2],
-            ) -> Result<ElasticSolution, PoseError>),
+            signature: signature("elastic_evaluate", quote!(Result<ElasticSolution, PoseError>)),
             doc: " The elastic-strut model at a state: the actual pose q and its rate, the sliders' commanded motion and the load. Lagrange's M·q̈ = −R(0), then the slider forces F from the sliders' Euler–Lagrange equations with q̈. `spring` is (k, c).",
             roots: first.clone(),
         },
@@ -75,14 +68,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
     );
     let acceleration = emitter.function(
         &FunctionSpec {
-            signature: quote!(fn elastic_acceleration(
-                q: &[f64; 6],
-                q_dot: &[f64; 6],
-                sliders: &SliderMotion,
-                load: &[f64; 6],
-                platform: &[f64; 10],
-                spring: &[f64; 2],
-            ) -> Result<[f64; 6], PoseError>),
+            signature: signature("elastic_acceleration", quote!(Result<[f64; 6], PoseError>)),
             doc: " The actual acceleration q̈ alone, as `elastic_evaluate` computes it (for integrators: neither the slider forces nor the tensions).",
             roots: eq.acceleration_roots(),
         },
@@ -110,14 +96,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
         eq.acceleration_roots().into_iter().chain(gradients.iter().copied()).chain(partials.first_stage()).collect();
     let derivatives_fn = emitter.function(
         &FunctionSpec {
-            signature: quote!(fn elastic_derivatives(
-                q: &[f64; 6],
-                q_dot: &[f64; 6],
-                sliders: &SliderMotion,
-                load: &[f64; 6],
-                platform: &[f64; 10],
-                spring: &[f64; 2],
-            ) -> Result<ElasticDerivatives, PoseError>),
+            signature: signature("elastic_derivatives", quote!(Result<ElasticDerivatives, PoseError>)),
             doc: " The derivatives of q̈, the slider forces and the tensions with respect to q, q̇, the slider motion and the load, by forward mode on the equations' DAG and the solve for q̈ (see `ElasticDerivatives`); with M and the length gradients' partials for the natural frequencies.",
             roots: derivative_roots,
         },
@@ -162,6 +141,19 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
         #gradients_fn
         #derivatives_fn
     }
+}
+
+/// `fn name(...) -> output` with the arguments every elastic function of the state takes.
+fn signature(name: &str, output: TokenStream) -> TokenStream {
+    let name = format_ident!("{name}");
+    quote!(fn #name(
+        q: &[f64; 6],
+        q_dot: &[f64; 6],
+        sliders: &SliderMotion,
+        load: &[f64; 6],
+        platform: &[f64; 10],
+        spring: &[f64; 2],
+    ) -> #output)
 }
 
 /// The `let`s of `roots`, which read q̈ and so come after the solve for it, apart from the first

@@ -103,6 +103,18 @@ impl Emitter<'_> {
     }
 }
 
+/// `fn name(...) -> output` with the arguments of the rigid model's full evaluation.
+fn rigid_signature(name: &str, output: TokenStream) -> TokenStream {
+    let name = format_ident!("{name}");
+    quote!(fn #name(
+        q: &[f64; 6],
+        q_dot: &[f64; 6],
+        q_ddot: &[f64; 6],
+        load: &[f64; 6],
+        platform: &[f64; 10],
+    ) -> #output)
+}
+
 fn named(names: &mut HashMap<Expr, Ident>, graph: &Graph, e: Expr, name: Ident) {
     if graph.as_const(e).is_none() && graph.as_symbol(e).is_none() {
         names.entry(e).or_insert(name);
@@ -194,13 +206,7 @@ pub fn emit(
     all_roots.extend(eq.generalized_force);
     let evaluate = emitter.function(
         &FunctionSpec {
-            signature: quote!(fn evaluate(
-                q: &[f64; 6],
-                q_dot: &[f64; 6],
-                q_ddot: &[f64; 6],
-                load: &[f64; 6],
-                platform: &[f64; 10],
-            ) -> Result<Solution, PoseError>),
+            signature: rigid_signature("evaluate", quote!(Result<Solution, PoseError>)),
             doc: " Slider motion, the Jacobian and the slider driving forces F from the Lagrange equations: Jᵀ·F = d/dt(∂L/∂q̇) − ∂L/∂q − Q_load. `load` is (Fx, Fy, Fz, Mx, My, Mz) at O0 in platform axes; `platform` the inertial values in `PlatformInertia::values` order.",
             roots: all_roots,
         },
@@ -222,13 +228,7 @@ pub fn emit(
         jacobian.iter().chain(&eq.generalized_force).copied().chain(derivatives.roots()).collect();
     let derivatives_fn = emitter.function(
         &FunctionSpec {
-            signature: quote!(fn evaluate_derivatives(
-                q: &[f64; 6],
-                q_dot: &[f64; 6],
-                q_ddot: &[f64; 6],
-                load: &[f64; 6],
-                platform: &[f64; 10],
-            ) -> Result<Derivatives, PoseError>),
+            signature: rigid_signature("evaluate_derivatives", quote!(Result<Derivatives, PoseError>)),
             doc: " The derivatives of the slider motion and forces with respect to the 24 inputs (pose, rate, acceleration, load), by forward mode on the equations' DAG; the forces' through the solve (see `Derivatives`).",
             roots: derivative_roots,
         },
