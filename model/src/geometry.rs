@@ -274,15 +274,23 @@ fn short_message(text: &str, error: &toml::de::Error) -> String {
     }
 }
 
-/// The shapes serde would bend: a table written as an array (read by position) and arrays of
-/// the wrong length (cut to size). `(key, chain, message)` of the first wrong one.
-fn check_shapes(table: &toml::Table) -> Result<(), (String, Option<usize>, String)> {
-    let kind = |v: &toml::Value| match v {
+/// What a TOML value is, for a message.
+fn kind(v: &toml::Value) -> String {
+    match v {
         toml::Value::Array(items) => format!("an array of {}", items.len()),
         toml::Value::Table(_) => "a table".to_string(),
         other => format!("a {}", other.type_str()),
-    };
-    let numbers = |key: &str, chain: Option<usize>, value: Option<&toml::Value>, len: usize| match value {
+    }
+}
+
+/// `value`, where given, is `len` numbers.
+fn numbers(
+    key: &str,
+    chain: Option<usize>,
+    value: Option<&toml::Value>,
+    len: usize,
+) -> Result<(), (String, Option<usize>, String)> {
+    match value {
         None => Ok(()),
         Some(toml::Value::Array(items))
             if items.len() == len && items.iter().all(|i| i.is_float() || i.is_integer()) =>
@@ -290,7 +298,12 @@ fn check_shapes(table: &toml::Table) -> Result<(), (String, Option<usize>, Strin
             Ok(())
         }
         Some(other) => Err((key.to_string(), chain, format!("must be {len} numbers, found {}", kind(other)))),
-    };
+    }
+}
+
+/// The shapes serde would bend: a table written as an array (read by position) and arrays of
+/// the wrong length (cut to size). `(key, chain, message)` of the first wrong one.
+fn check_shapes(table: &toml::Table) -> Result<(), (String, Option<usize>, String)> {
     let section = |name: &str| -> Result<Option<&toml::Table>, (String, Option<usize>, String)> {
         match table.get(name) {
             None => Ok(None),
@@ -306,22 +319,7 @@ fn check_shapes(table: &toml::Table) -> Result<(), (String, Option<usize>, Strin
         numbers("home.position", None, home.get("position"), 3)?;
     }
     if let Some(platform) = section("platform")? {
-        numbers("platform.com", None, platform.get("com"), 3)?;
-        match platform.get("inertia") {
-            Some(toml::Value::Array(rows)) if rows.len() == 3 => {
-                for row in rows {
-                    numbers("platform.inertia", None, Some(row), 3)?;
-                }
-            }
-            None => {}
-            Some(other) => {
-                return Err((
-                    "platform.inertia".into(),
-                    None,
-                    format!("must be 3 rows of 3 numbers, found {}", kind(other)),
-                ))
-            }
-        }
+        platform_shapes(platform)?;
     }
     match table.get("chain") {
         None => {}
@@ -346,37 +344,69 @@ fn check_shapes(table: &toml::Table) -> Result<(), (String, Option<usize>, Strin
     Ok(())
 }
 
+/// [`check_shapes`] for a `[platform]` table.
+fn platform_shapes(platform: &toml::Table) -> Result<(), (String, Option<usize>, String)> {
+    numbers("platform.com", None, platform.get("com"), 3)?;
+    match platform.get("inertia") {
+        Some(toml::Value::Array(rows)) if rows.len() == 3 => {
+            for row in rows {
+                numbers("platform.inertia", None, Some(row), 3)?;
+            }
+        }
+        None => {}
+        Some(other) => {
+            return Err((
+                "platform.inertia".into(),
+                None,
+                format!("must be 3 rows of 3 numbers, found {}", kind(other)),
+            ))
+        }
+    }
+    Ok(())
+}
+
 /// Path of the default geometry file, relative to the workspace root.
 pub const DEFAULT_GEOMETRY_PATH: &str = "model/geometry/wind_tunnel.toml";
 /// Text of the default geometry file.
 pub const DEFAULT_GEOMETRY: &str = include_str!("../geometry/wind_tunnel.toml");
 
-fn validate(raw: GeometryFile, file: &Path) -> Result<Rig, GeometryError> {
-    let mut check = Checker { file, chain: None };
-    let is_identifier = raw.name.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
-        && raw.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
-    if raw.name.len() > MAX_NAME_LENGTH {
-        let start: String = raw.name.chars().take(24).collect();
+/// A rig's or payload's name: it becomes a file name and (for a rig) the FMU's C model identifier.
+fn check_name(name: &str, check: &Checker) -> Result<(), GeometryError> {
+    let is_identifier = name.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if name.len() > MAX_NAME_LENGTH {
+        let start: String = name.chars().take(24).collect();
         return Err(check.error(
             "name",
-            format!("must be at most {MAX_NAME_LENGTH} characters, found {} (\"{start}…\")", raw.name.len()),
+            format!("must be at most {MAX_NAME_LENGTH} characters, found {} (\"{start}…\")", name.len()),
         ));
     }
     if !is_identifier {
-        // The name becomes a file name and the FMU's C model identifier.
-        return Err(check.error("name", format!("must be a C identifier (letters, digits, _), found {:?}", raw.name)));
+        return Err(check.error("name", format!("must be a C identifier (letters, digits, _), found {name:?}")));
     }
+    Ok(())
+}
+
+/// The `[platform]` table, checked.
+fn validate_platform(raw: &PlatformTable, check: &Checker) -> Result<PlatformInertia, GeometryError> {
+    let platform = PlatformInertia {
+        mass: raw.mass,
+        com: Vector3::from(raw.com),
+        inertia: Matrix3::from_row_slice(raw.inertia.as_flattened()),
+    };
+    check.finite("platform.com", &raw.com)?;
+    check.finite("platform.inertia", raw.inertia.as_flattened())?;
+    platform.validate().map_err(|(key, message)| check.error(&format!("platform.{key}"), message))?;
+    Ok(platform)
+}
+
+fn validate(raw: GeometryFile, file: &Path) -> Result<Rig, GeometryError> {
+    let mut check = Checker { file, chain: None };
+    check_name(&raw.name, &check)?;
     check.finite("gravity", &raw.gravity)?;
     check.finite("home.position", &raw.home.position)?;
 
-    let platform = PlatformInertia {
-        mass: raw.platform.mass,
-        com: Vector3::from(raw.platform.com),
-        inertia: Matrix3::from_row_slice(raw.platform.inertia.as_flattened()),
-    };
-    check.finite("platform.com", &raw.platform.com)?;
-    check.finite("platform.inertia", raw.platform.inertia.as_flattened())?;
-    platform.validate().map_err(|(key, message)| check.error(&format!("platform.{key}"), message))?;
+    let platform = validate_platform(&raw.platform, &check)?;
     let slider_mass = check.positive("slider.mass", raw.slider.mass)?;
 
     let length = check.positive("strut.length", raw.strut.length)?;
@@ -525,6 +555,59 @@ fn check_home_pose(chain: &Chain, home: Vector3<f64>, length: f64, check: &Check
                 _ => Ok(()),
             }
         }
+    }
+}
+
+/// An aircraft model on the platform: the platform's mass, CoM and inertia as one named set,
+/// from a payload file (`name`, then a `[platform]` table as in a geometry file).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Payload {
+    /// A C identifier (the parameter set's and its file's name); the file's stem if not given.
+    pub name: String,
+    pub platform: PlatformInertia,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PayloadFile {
+    name: Option<String>,
+    platform: PlatformTable,
+}
+
+impl Payload {
+    /// Reads and validates a payload file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Payload, GeometryError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| GeometryError {
+            file: path.to_path_buf(),
+            key: String::new(),
+            chain: None,
+            message: format!("cannot read: {e}"),
+        })?;
+        Payload::from_toml_str(&text, path)
+    }
+
+    /// Parses and validates payload text; `file` names it in messages and gives the default name.
+    pub fn from_toml_str(text: &str, file: impl AsRef<Path>) -> Result<Payload, GeometryError> {
+        let file = file.as_ref();
+        let check = Checker { file, chain: None };
+        let syntax = |e: toml::de::Error| check.error("", short_message(text, &e));
+        let table: toml::Table = text.parse().map_err(syntax)?;
+        match table.get("platform") {
+            Some(toml::Value::Table(platform)) => platform_shapes(platform),
+            Some(other) => {
+                Err(("platform".into(), None, format!("must be a table ([platform]), found {}", kind(other))))
+            }
+            None => Ok(()),
+        }
+        .map_err(|(key, _, message)| check.error(&key, message))?;
+        let raw: PayloadFile = toml::from_str(text).map_err(syntax)?;
+        let name = match raw.name {
+            Some(name) => name,
+            None => file.file_stem().map(|stem| stem.to_string_lossy().into_owned()).unwrap_or_default(),
+        };
+        check_name(&name, &check)?;
+        Ok(Payload { name, platform: validate_platform(&raw.platform, &check)? })
     }
 }
 

@@ -18,7 +18,7 @@ pub mod sample;
 pub mod signals;
 
 pub use dynamics::{Energies, Wrench};
-pub use geometry::{Chain, GeometryError, PlatformInertia, Rig, Strut, StrutElasticity};
+pub use geometry::{Chain, GeometryError, Payload, PlatformInertia, Rig, Strut, StrutElasticity};
 pub use kinematics::{KinematicsError, Motion, RigKinematics};
 
 /// A 128-bit fingerprint of the rig's numbers and the generator's version: equal fingerprints,
