@@ -7,11 +7,12 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 use psu6::simulate::{self, MotionLaw, Samples};
 use psu6_model::geometry::DEFAULT_GEOMETRY_PATH;
-use psu6_model::Rig;
+use psu6_model::{Payload, Rig};
 
 const EXAMPLES: &str = "Examples:
   psu6 fmu                                   build target/fmu/wind_tunnel.fmu and wind_tunnel_fmi3.fmu
   psu6 fmu --geometry my_rig.toml            the same for another rig (target/fmu/<name>.fmu)
+  psu6 fmu --payload glider.toml             one more payload in target/fmu/wind_tunnel.ssp
   psu6 simulate                              the paper's pitch case: CSV and plots in target/simulate
   psu6 simulate --motion sine6 --amplitude 5 all six axes, ±5° and ±10 mm
   psu6 simulate --motion recorded.csv        a recorded motion (columns: time and FMU inputs)
@@ -65,7 +66,7 @@ enum Via {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Generate, build and package the FMI 2.0 and FMI 3.0 FMUs (each CS + ME).
+    /// Generate, build and package the FMI 2.0 and FMI 3.0 FMUs (each CS + ME) and the SSP package.
     #[command(after_help = EXAMPLES)]
     Fmu {
         /// Geometry file [default: model/geometry/wind_tunnel.toml of the workspace].
@@ -74,6 +75,10 @@ enum Command {
         /// Folder for the FMUs [default: target/fmu of the workspace].
         #[arg(long)]
         out: Option<PathBuf>,
+        /// A payload file (`name`, then `[platform]` mass, com, inertia as in a geometry file):
+        /// one more parameter set in the SSP package, one per aircraft model. Repeatable.
+        #[arg(long, value_name = "FILE.toml")]
+        payload: Vec<PathBuf>,
     },
     /// Run a motion law; write a CSV and PNG plots of slider displacements and forces.
     #[command(after_help = EXAMPLES)]
@@ -321,15 +326,23 @@ fn stroke_verdict(outside: &[String]) -> Result<ExitCode, String> {
 fn run(cli: Cli) -> Result<ExitCode, String> {
     let workspace = cli.workspace.as_deref();
     match cli.command {
-        Command::Fmu { geometry, out } => {
+        Command::Fmu { geometry, out, payload } => {
+            // Every payload is read before anything is built.
+            let payloads = payload
+                .into_iter()
+                .map(|path| Payload::from_file(&path).map(|p| (path, p)).map_err(|e| e.to_string()))
+                .collect::<Result<Vec<_>, _>>()?;
             let root = psu6::pack::find_workspace(workspace)?;
             let geometry = geometry.unwrap_or_else(|| root.join(DEFAULT_GEOMETRY_PATH));
             let out = out.unwrap_or_else(|| root.join("target/fmu"));
-            let fmus = psu6::pack::build_fmus(&root, &geometry, &out).map_err(|e| e.to_string())?;
+            let fmus = psu6::pack::build_fmus(&root, &geometry, &out, &payloads).map_err(|e| e.to_string())?;
             println!("{}\n{}", fmus.fmi2.display(), fmus.fmi3.display());
             if let Some((fmi2, fmi3)) = &fmus.elastic {
                 println!("{}\n{}", fmi2.display(), fmi3.display());
             }
+            let (ssp, sets) = &fmus.ssp;
+            println!("{}", ssp.display());
+            eprintln!("the SSP package's parameter sets (one variant each, the default first): {}", sets.join(", "));
             eprintln!("the FMU binaries need {}", fmus.requirement);
             Ok(ExitCode::SUCCESS)
         }

@@ -1,6 +1,6 @@
 //! `psu6 fmu`: builds the FMU library for a geometry (cargo, with `PSU6_GEOMETRY`) and writes
 //! `<name>.fmu` (FMI 2.0) and `<name>_fmi3.fmu` (FMI 3.0), each co-simulation + model
-//! exchange.
+//! exchange, and `<name>.ssp`: the FMI 2.0 FMUs with one parameter set per payload.
 
 use std::fmt;
 use std::io::{BufRead, BufReader, Write};
@@ -9,13 +9,16 @@ use std::process::{Command, Stdio};
 
 use psu6_fmu_package::description::{self, fmi2, fmi3};
 use psu6_fmu_package::documentation;
+use psu6_fmu_package::ssp;
 use psu6_fmu_package::variables::Model;
-use psu6_model::{GeometryError, Rig};
+use psu6_model::{GeometryError, Payload, Rig};
 
 /// Why packaging failed.
 #[derive(Debug)]
 pub enum PackError {
     Geometry(GeometryError),
+    /// Payloads that cannot be parameter sets side by side.
+    Payloads(String),
     Build(String),
     Io(PathBuf, std::io::Error),
 }
@@ -24,6 +27,7 @@ impl fmt::Display for PackError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             PackError::Geometry(e) => write!(f, "{e}"),
+            PackError::Payloads(message) => write!(f, "{message}"),
             PackError::Build(message) => write!(f, "building the FMU library failed: {message}"),
             PackError::Io(path, e) => write!(f, "{}: {e}", path.display()),
         }
@@ -60,6 +64,8 @@ pub struct Fmus {
     pub fmi3: PathBuf,
     /// The elastic-strut FMUs (FMI 2, FMI 3), for a geometry with strut elasticity.
     pub elastic: Option<(PathBuf, PathBuf)>,
+    /// The SSP package, and its parameter sets' names (the default first).
+    pub ssp: (PathBuf, Vec<String>),
     pub requirement: String,
 }
 
@@ -288,6 +294,7 @@ pub fn build_library(workspace: &Path, geometry: &Path, linker: &Linker) -> Resu
     library.ok_or_else(|| PackError::Build("cargo built no psu6_fmu shared library".into()))
 }
 
+/// A zip archive (an FMU or an SSP) of `entries`.
 fn write_fmu(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), PackError> {
     let io = |e: std::io::Error| PackError::Io(path.to_path_buf(), e);
     let file = std::fs::File::create(path).map_err(io)?;
@@ -301,9 +308,44 @@ fn write_fmu(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), PackError
     Ok(())
 }
 
-/// Validates the geometry, builds the library in `workspace` and writes both FMUs into `out`.
-pub fn build_fmus(workspace: &Path, geometry: &Path, out: &Path) -> Result<Fmus, PackError> {
+/// The SSP parameter sets: the rig's own payload (named after the rig, the default), then
+/// `payloads`; their names must differ, since each is a file and an SSD variant.
+pub fn parameter_sets(rig: &Rig, payloads: &[(PathBuf, Payload)]) -> Result<Vec<ssp::ParameterSet>, PackError> {
+    let mut sets = vec![ssp::ParameterSet { name: rig.name.clone(), platform: rig.platform.values() }];
+    for (path, payload) in payloads {
+        if payload.name == "SystemStructure" {
+            return Err(PackError::Payloads(format!(
+                "{}: the payload name \"SystemStructure\" is the default variant's: choose another `name`",
+                path.display()
+            )));
+        }
+        if let Some(same) = sets.iter().position(|s| s.name == payload.name) {
+            let other = if same == 0 {
+                "the rig's own payload".to_string()
+            } else {
+                payloads[same - 1].0.display().to_string()
+            };
+            return Err(PackError::Payloads(format!(
+                "{}: payload name {:?} is also {other}'s: each parameter set needs its own `name`",
+                path.display(),
+                payload.name
+            )));
+        }
+        sets.push(ssp::ParameterSet { name: payload.name.clone(), platform: payload.platform.values() });
+    }
+    Ok(sets)
+}
+
+/// Validates the geometry, builds the library in `workspace` and writes both FMUs into `out`,
+/// then the SSP package with a parameter set for the rig's payload and each of `payloads`.
+pub fn build_fmus(
+    workspace: &Path,
+    geometry: &Path,
+    out: &Path,
+    payloads: &[(PathBuf, Payload)],
+) -> Result<Fmus, PackError> {
     let rig = Rig::from_file(geometry).map_err(PackError::Geometry)?;
+    let sets = parameter_sets(&rig, payloads)?;
     let geometry = geometry.canonicalize().map_err(|e| PackError::Io(geometry.to_path_buf(), e))?;
     let linker = Linker::find(workspace);
     let library = build_library(workspace, &geometry, &linker)?;
@@ -338,7 +380,43 @@ pub fn build_fmus(workspace: &Path, geometry: &Path, out: &Path) -> Result<Fmus,
         Some(_) => Some(write_pair(Model::Elastic)?),
         None => None,
     };
-    Ok(Fmus { fmi2, fmi3, elastic, requirement: linker.requirement() })
+    let ssp = write_ssp(&rig, out, &fmi2, elastic.as_ref().map(|(fmi2, _)| fmi2.as_path()), &sets)?;
+    Ok(Fmus {
+        fmi2,
+        fmi3,
+        elastic,
+        ssp: (ssp, sets.into_iter().map(|s| s.name).collect()),
+        requirement: linker.requirement(),
+    })
+}
+
+/// `<rig>.ssp` in `out`: the FMI 2 FMUs written (components `rig` and `elastic`) and `sets`.
+fn write_ssp(
+    rig: &Rig,
+    out: &Path,
+    rigid: &Path,
+    elastic: Option<&Path>,
+    sets: &[ssp::ParameterSet],
+) -> Result<PathBuf, PackError> {
+    let mut components = vec![(ssp::Component { name: "rig".into(), fmu: String::new(), model: Model::Rigid }, rigid)];
+    if let Some(path) = elastic {
+        components.push((ssp::Component { name: "elastic".into(), fmu: String::new(), model: Model::Elastic }, path));
+    }
+    let mut entries = Vec::new();
+    for (component, path) in &mut components {
+        let file = path.file_name().expect("an FMU file").to_string_lossy().into_owned();
+        entries.push((
+            format!("resources/{file}"),
+            std::fs::read(&path).map_err(|e| PackError::Io(path.to_path_buf(), e))?,
+        ));
+        component.fmu = file;
+    }
+    let components: Vec<ssp::Component> = components.into_iter().map(|(c, _)| c).collect();
+    let mut all = ssp::entries(&rig.name, &components, sets);
+    all.extend(entries);
+    let path = out.join(format!("{}.ssp", rig.name));
+    write_fmu(&path, &all)?;
+    Ok(path)
 }
 
 #[cfg(test)]

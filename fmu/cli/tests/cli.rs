@@ -385,3 +385,43 @@ fn a_rigid_only_rig_has_no_elastic_model() {
     assert!(!output.status.success());
     assert!(stderr(&output).contains("youngs_modulus and section_area"), "{}", stderr(&output));
 }
+
+#[test]
+fn payloads_that_cannot_be_parameter_sets_stop_the_build_before_it_starts() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fmu");
+    let write = |name: &str, text: &str| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        path.to_str().unwrap().to_string()
+    };
+    let platform = "[platform]\nmass = 30.0\ncom = [0.0, 0.0, 0.0]\ninertia = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n";
+    let fmu = |payloads: &[&str]| {
+        let mut args = vec!["fmu", "--out", out.to_str().unwrap()];
+        for p in payloads {
+            args.extend(["--payload", p]);
+        }
+        psu6(&args)
+    };
+    let bad = write("bad.toml", &platform.replace("mass = 30.0", "mass = 0.0"));
+    let output = fmu(&[&bad]);
+    assert!(!output.status.success());
+    assert!(stderr(&output).contains("bad.toml") && stderr(&output).contains("`platform.mass`"), "{}", stderr(&output));
+    let same_as_rig = write("wind_tunnel.toml", platform);
+    let output = fmu(&[&same_as_rig]);
+    assert!(stderr(&output).contains("\"wind_tunnel\" is also the rig's own payload's"), "{}", stderr(&output));
+    let (a, b) = (
+        write("a.toml", &format!("name = \"glider\"\n{platform}")),
+        write("b.toml", &format!("name = \"glider\"\n{platform}")),
+    );
+    let output = fmu(&[&a, &b]);
+    assert!(
+        stderr(&output).contains("b.toml: payload name \"glider\" is also") && stderr(&output).contains("a.toml"),
+        "{}",
+        stderr(&output)
+    );
+    let missing = dir.path().join("missing.toml");
+    let output = fmu(&[missing.to_str().unwrap()]);
+    assert!(stderr(&output).contains("missing.toml") && stderr(&output).contains("cannot read"), "{}", stderr(&output));
+    assert!(!out.exists(), "nothing was built or written");
+}

@@ -45,7 +45,7 @@ pub const STOP_TIME: f64 = 2.0;
 pub const STEP_SIZE: f64 = 1e-3;
 
 /// Exact, shortest text of a double (Rust's `{:?}` round-trips and is a valid xs:double).
-fn real(value: f64) -> String {
+pub(crate) fn real(value: f64) -> String {
     format!("{value:?}")
 }
 
@@ -176,7 +176,7 @@ pub fn parse<T: for<'de> Deserialize<'de>>(xml: &str) -> Result<T, String> {
 }
 
 /// Indented, one element a line: importers report errors by line.
-fn serialize<T: Serialize>(value: &T) -> String {
+pub(crate) fn serialize<T: Serialize>(value: &T) -> String {
     let emitter = xml::EmitterConfig::new().perform_indent(true).indent_string("  ");
     let mut text =
         serde_xml_rs::SerdeXml::new().emitter(emitter).to_string(value).expect("the modelDescription types serialize");

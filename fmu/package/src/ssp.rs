@@ -1,0 +1,445 @@
+//! The rig as an SSP 1.0 package (System Structure and Parameterization): its FMI 2 FMUs as
+//! components of one system, with their inputs and outputs as connectors with units, and one
+//! parameter set (`.ssv`) per payload, so that choosing an aircraft model in an engine means
+//! choosing a set.
+//!
+//! Each payload gets its own variant of the system: `SystemStructure.ssd` (the default) binds
+//! the rig's own payload, `<payload>.ssd` binds that payload. One binding per variant because
+//! SSP applies every binding of a component in order, while the engines read several bindings as
+//! alternatives; a variant means the same in both.
+//!
+//! The connectors are the components' own. libcosim 0.0.6 and Ecos 0.7.2 both reject a
+//! connection that ends at a connector of the system ("No such node (<xmlattr>.startElement)",
+//! "No element named: "), so the system has no connectors of its own.
+
+use serde::Serialize;
+
+use crate::description::{real, serialize, START_TIME, STEP_SIZE, STOP_TIME};
+use crate::variables::{self, Causality, Kind, Model, Quantity, Unit};
+
+const SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
+const SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
+const SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+const OSP: &str = "http://opensimulationplatform.com/SSP/OSPAnnotations";
+
+/// The name of the default variant, the one engines load from an `.ssp`.
+pub const DEFAULT_VARIANT: &str = "SystemStructure.ssd";
+
+/// An FMU in the package: the component's name and the FMU's file name in `resources/`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Component {
+    pub name: String,
+    pub fmu: String,
+    pub model: Model,
+}
+
+/// A named payload: the platform parameters' values in the models' order (`PlatformInertia::values`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParameterSet {
+    pub name: String,
+    pub platform: [f64; 10],
+}
+
+impl ParameterSet {
+    /// Its file in the package.
+    pub fn file(&self) -> String {
+        format!("resources/{}.ssv", self.name)
+    }
+}
+
+#[derive(Serialize)]
+#[serde(rename = "ssd:SystemStructureDescription")]
+struct Description {
+    #[serde(rename = "@xmlns:ssd")]
+    ssd: &'static str,
+    #[serde(rename = "@xmlns:ssc")]
+    ssc: &'static str,
+    #[serde(rename = "@xmlns:osp")]
+    osp: &'static str,
+    #[serde(rename = "@version")]
+    version: &'static str,
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@description")]
+    description: String,
+    #[serde(rename = "ssd:System")]
+    system: System,
+    #[serde(rename = "ssd:Units")]
+    units: Units,
+    #[serde(rename = "ssd:DefaultExperiment")]
+    default_experiment: DefaultExperiment,
+}
+
+#[derive(Serialize)]
+struct System {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "ssd:Elements")]
+    elements: Elements,
+}
+
+#[derive(Serialize)]
+struct Elements {
+    #[serde(rename = "ssd:Component")]
+    components: Vec<ComponentXml>,
+}
+
+#[derive(Serialize)]
+struct ComponentXml {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@type")]
+    mime_type: &'static str,
+    #[serde(rename = "@source")]
+    source: String,
+    #[serde(rename = "ssd:Connectors")]
+    connectors: Connectors,
+    #[serde(rename = "ssd:ParameterBindings")]
+    bindings: ParameterBindings,
+}
+
+#[derive(Serialize)]
+struct Connectors {
+    #[serde(rename = "ssd:Connector")]
+    connectors: Vec<Connector>,
+}
+
+#[derive(Serialize)]
+struct Connector {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@kind")]
+    kind: &'static str,
+    #[serde(rename = "@description")]
+    description: String,
+    #[serde(rename = "#content")]
+    value: ConnectorType,
+}
+
+#[derive(Serialize)]
+enum ConnectorType {
+    #[serde(rename = "ssc:Real")]
+    Real(RealType),
+    #[serde(rename = "ssc:Boolean")]
+    Boolean(BooleanType),
+}
+
+#[derive(Serialize)]
+struct RealType {
+    #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
+    unit: Option<&'static str>,
+}
+
+#[derive(Serialize)]
+struct BooleanType {}
+
+#[derive(Serialize)]
+struct ParameterBindings {
+    #[serde(rename = "ssd:ParameterBinding")]
+    bindings: Vec<ParameterBinding>,
+}
+
+#[derive(Serialize)]
+struct ParameterBinding {
+    #[serde(rename = "@type")]
+    mime_type: &'static str,
+    #[serde(rename = "@source")]
+    source: String,
+}
+
+#[derive(Serialize)]
+struct Units {
+    #[serde(rename = "ssc:Unit")]
+    units: Vec<UnitXml>,
+}
+
+#[derive(Serialize)]
+struct UnitXml {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "ssc:BaseUnit")]
+    base: BaseUnit,
+}
+
+#[derive(Serialize)]
+struct BaseUnit {
+    #[serde(rename = "@kg", skip_serializing_if = "Option::is_none")]
+    kg: Option<i32>,
+    #[serde(rename = "@m", skip_serializing_if = "Option::is_none")]
+    m: Option<i32>,
+    #[serde(rename = "@s", skip_serializing_if = "Option::is_none")]
+    s: Option<i32>,
+    #[serde(rename = "@rad", skip_serializing_if = "Option::is_none")]
+    rad: Option<i32>,
+}
+
+#[derive(Serialize)]
+struct DefaultExperiment {
+    #[serde(rename = "@startTime")]
+    start_time: String,
+    #[serde(rename = "@stopTime")]
+    stop_time: String,
+    #[serde(rename = "ssd:Annotations")]
+    annotations: Annotations,
+}
+
+/// libcosim's step size, so that `from_ssp_file` needs none (its own annotation type).
+#[derive(Serialize)]
+struct Annotations {
+    #[serde(rename = "ssc:Annotation")]
+    annotation: OspAnnotation,
+}
+
+#[derive(Serialize)]
+struct OspAnnotation {
+    #[serde(rename = "@type")]
+    kind: &'static str,
+    #[serde(rename = "osp:Algorithm")]
+    algorithm: OspAlgorithm,
+}
+
+#[derive(Serialize)]
+struct OspAlgorithm {
+    #[serde(rename = "osp:FixedStepAlgorithm")]
+    fixed_step: FixedStep,
+}
+
+#[derive(Serialize)]
+struct FixedStep {
+    #[serde(rename = "@baseStepSize")]
+    base_step_size: String,
+}
+
+#[derive(Serialize)]
+#[serde(rename = "ssv:ParameterSet")]
+struct ParameterValues {
+    #[serde(rename = "@xmlns:ssv")]
+    ssv: &'static str,
+    #[serde(rename = "@xmlns:ssc")]
+    ssc: &'static str,
+    #[serde(rename = "@version")]
+    version: &'static str,
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "ssv:Parameters")]
+    parameters: Parameters,
+    #[serde(rename = "ssv:Units")]
+    units: Units,
+}
+
+#[derive(Serialize)]
+struct Parameters {
+    #[serde(rename = "ssv:Parameter")]
+    parameters: Vec<Parameter>,
+}
+
+#[derive(Serialize)]
+struct Parameter {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "ssv:Real")]
+    value: RealValue,
+}
+
+#[derive(Serialize)]
+struct RealValue {
+    #[serde(rename = "@value")]
+    value: String,
+    #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
+    unit: Option<&'static str>,
+}
+
+/// The units of `quantities`, each once, in the order of [`Quantity::WITH_UNITS`].
+fn units(quantities: impl IntoIterator<Item = Quantity>) -> Units {
+    let used: Vec<Quantity> = quantities.into_iter().collect();
+    let exponent = |e: i32| (e != 0).then_some(e);
+    let mut units: Vec<UnitXml> = Vec::new();
+    for unit in Quantity::WITH_UNITS.iter().filter(|q| used.contains(q)).filter_map(|q| q.unit()) {
+        let Unit { name, kg, m, s, rad, .. } = unit;
+        if units.iter().all(|u| u.name != name) {
+            units.push(UnitXml {
+                name,
+                base: BaseUnit { kg: exponent(kg), m: exponent(m), s: exponent(s), rad: exponent(rad) },
+            });
+        }
+    }
+    Units { units }
+}
+
+/// The inputs and outputs of `model` as SSP connectors.
+fn connectors(model: Model) -> Vec<(Connector, Quantity)> {
+    variables::table(model)
+        .into_iter()
+        .filter_map(|v| {
+            let kind = match v.causality {
+                Causality::Input => "input",
+                Causality::Output => "output",
+                _ => return None,
+            };
+            let value = match v.kind {
+                Kind::Real => ConnectorType::Real(RealType { unit: v.quantity.unit().map(|u| u.name) }),
+                Kind::Boolean => ConnectorType::Boolean(BooleanType {}),
+            };
+            Some((Connector { name: v.name, kind, description: v.description, value }, v.quantity))
+        })
+        .collect()
+}
+
+/// The variant of the system `name` of `components` that binds `set` to each of them.
+pub fn system_structure(name: &str, components: &[Component], set: &ParameterSet) -> String {
+    let mut quantities = Vec::new();
+    let components = components
+        .iter()
+        .map(|c| {
+            let (connectors, used): (Vec<Connector>, Vec<Quantity>) = connectors(c.model).into_iter().unzip();
+            quantities.extend(used);
+            ComponentXml {
+                name: c.name.clone(),
+                mime_type: "application/x-fmu-sharedlibrary",
+                source: format!("resources/{}", c.fmu),
+                connectors: Connectors { connectors },
+                bindings: ParameterBindings {
+                    bindings: vec![ParameterBinding {
+                        mime_type: "application/x-ssp-parameter-set",
+                        source: set.file(),
+                    }],
+                },
+            }
+        })
+        .collect();
+    serialize(&Description {
+        ssd: SSD,
+        ssc: SSC,
+        osp: OSP,
+        version: "1.0",
+        name: name.to_string(),
+        description: format!("6-PSU wind-tunnel manipulator {name} with payload {}", set.name),
+        system: System { name: name.to_string(), elements: Elements { components } },
+        units: units(quantities),
+        default_experiment: DefaultExperiment {
+            start_time: real(START_TIME),
+            stop_time: real(STOP_TIME),
+            annotations: Annotations {
+                annotation: OspAnnotation {
+                    kind: "com.opensimulationplatform",
+                    algorithm: OspAlgorithm { fixed_step: FixedStep { base_step_size: real(STEP_SIZE) } },
+                },
+            },
+        },
+    })
+}
+
+/// The parameter set's `.ssv`: the platform parameters by their FMU names.
+pub fn parameter_values(set: &ParameterSet) -> String {
+    let table = variables::table(Model::Rigid);
+    let platform: Vec<_> = table.iter().filter(|v| v.name.starts_with("platform_")).collect();
+    assert_eq!(platform.len(), set.platform.len(), "the ten platform parameters");
+    let parameters = platform
+        .iter()
+        .zip(set.platform)
+        .map(|(v, value)| Parameter {
+            name: v.name.clone(),
+            value: RealValue { value: real(value), unit: v.quantity.unit().map(|u| u.name) },
+        })
+        .collect();
+    serialize(&ParameterValues {
+        ssv: SSV,
+        ssc: SSC,
+        version: "1.0",
+        name: set.name.clone(),
+        parameters: Parameters { parameters },
+        units: units(platform.iter().map(|v| v.quantity)),
+    })
+}
+
+/// The files of the `.ssp` archive besides the FMUs: one variant per set (the first is the
+/// default, `SystemStructure.ssd`) and the sets' `.ssv`.
+pub fn entries(name: &str, components: &[Component], sets: &[ParameterSet]) -> Vec<(String, Vec<u8>)> {
+    let mut entries = Vec::new();
+    for (k, set) in sets.iter().enumerate() {
+        let variant = if k == 0 { DEFAULT_VARIANT.to_string() } else { format!("{}.ssd", set.name) };
+        entries.push((variant, system_structure(name, components, set).into_bytes()));
+    }
+    for set in sets {
+        entries.push((set.file(), parameter_values(set).into_bytes()));
+    }
+    entries
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sets() -> Vec<ParameterSet> {
+        let heavy = [34.5, 0.12, 0.0, -0.05, 0.9, 3.6, 4.1, 0.0, -0.15, 0.0];
+        vec![
+            ParameterSet {
+                name: "wind_tunnel".into(),
+                platform: [20.0, 0.05, 0.0, -0.03, 0.5, 2.0, 2.3, 0.0, -0.08, 0.0],
+            },
+            ParameterSet { name: "heavy_transport".into(), platform: heavy },
+        ]
+    }
+
+    fn components() -> Vec<Component> {
+        vec![
+            Component { name: "rig".into(), fmu: "wind_tunnel.fmu".into(), model: Model::Rigid },
+            Component { name: "elastic".into(), fmu: "wind_tunnel_elastic.fmu".into(), model: Model::Elastic },
+        ]
+    }
+
+    #[test]
+    fn each_set_has_its_variant_and_file() {
+        let entries = entries("wind_tunnel", &components(), &sets());
+        let names: Vec<&str> = entries.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "SystemStructure.ssd",
+                "heavy_transport.ssd",
+                "resources/wind_tunnel.ssv",
+                "resources/heavy_transport.ssv"
+            ]
+        );
+        let default = String::from_utf8(entries[0].1.clone()).unwrap();
+        let variant = String::from_utf8(entries[1].1.clone()).unwrap();
+        // One binding per component, each to its variant's set.
+        assert_eq!(default.matches("<ssd:ParameterBinding ").count(), 2);
+        assert_eq!(default.matches("source=\"resources/wind_tunnel.ssv\"").count(), 2);
+        assert_eq!(variant.matches("source=\"resources/heavy_transport.ssv\"").count(), 2);
+        assert!(!variant.contains("wind_tunnel.ssv"));
+    }
+
+    #[test]
+    fn connectors_are_the_inputs_and_outputs_with_units() {
+        let text = system_structure("wind_tunnel", &components()[..1], &sets()[0]);
+        let rigid = variables::table(Model::Rigid);
+        let count = |c: Causality| rigid.iter().filter(|v| v.causality == c).count();
+        assert_eq!(text.matches("kind=\"input\"").count(), count(Causality::Input));
+        assert_eq!(text.matches("kind=\"output\"").count(), count(Causality::Output));
+        assert!(text.contains(r#"<ssd:Connector name="F1" kind="output""#), "{text}");
+        assert!(text.contains(r#"<ssc:Real unit="N" />"#));
+        assert!(text.contains("<ssc:Boolean />"), "reachable");
+        // Every unit a connector names is defined once.
+        for unit in ["N", "m", "rad", "N.m"] {
+            assert_eq!(text.matches(&format!("<ssc:Unit name=\"{unit}\">")).count(), 1, "{unit}");
+        }
+        assert!(!text.contains("platform_mass"), "parameters are set by the binding, not connected");
+    }
+
+    #[test]
+    fn a_set_holds_the_ten_values_exactly() {
+        let set = ParameterSet {
+            name: "odd".into(),
+            platform: [0.1 + 0.2, 1e-300, -0.0, 3.0, 1.0, 2.0, 2.5, 0.1, -0.2, 0.3],
+        };
+        let text = parameter_values(&set);
+        assert!(text.contains(r#"<ssv:Real value="0.30000000000000004" unit="kg" />"#), "{text}");
+        assert!(text.contains(r#"name="platform_Iyz""#));
+        assert!(text.contains(r#"value="1e-300""#));
+        assert_eq!(text.matches("<ssv:Parameter ").count(), 10);
+        assert!(text
+            .contains(r#"<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues""#));
+        assert!(text.contains(r#"name="odd""#));
+    }
+}
