@@ -342,7 +342,7 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
             }
             let (ssp, sets) = &fmus.ssp;
             println!("{}", ssp.display());
-            eprintln!("the SSP package's parameter sets (one variant each, the default first): {}", sets.join(", "));
+            eprintln!("the SSP package's parameter sets (the default first): {}", sets.join(", "));
             eprintln!("the FMU binaries need {}", fmus.requirement);
             Ok(ExitCode::SUCCESS)
         }

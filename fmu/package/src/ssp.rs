@@ -3,10 +3,13 @@
 //! parameter set (`.ssv`) per payload, so that choosing an aircraft model in an engine means
 //! choosing a set.
 //!
-//! Each payload gets its own variant of the system: `SystemStructure.ssd` (the default) binds
-//! the rig's own payload, `<payload>.ssd` binds that payload. One binding per variant because
-//! SSP applies every binding of a component in order, while the engines read several bindings as
-//! alternatives; a variant means the same in both.
+//! How a set is chosen differs between engines, so the package serves each way:
+//! - `SystemStructure.ssd`, the default variant, binds every set to each component, the rig's
+//!   own payload first and again last. Ecos chooses a binding by its set's name
+//!   (`init(parameter_set=...)`); libcosim applies the first by default; a tool that applies
+//!   the bindings in order, as SSP reads them, ends with the rig's own, so every default agrees.
+//! - `<payload>.ssd`, one variant per payload, binds that set alone: what libcosim's C API
+//!   (`cosim_ssp_execution_create` on the `.ssd`) and any SSP tool loads as that payload.
 //!
 //! The connectors are the components' own. libcosim 0.0.6 and Ecos 0.7.2 both reject a
 //! connection that ends at a connector of the system ("No such node (<xmlattr>.startElement)",
@@ -285,8 +288,8 @@ fn connectors(model: Model) -> Vec<(Connector, Quantity)> {
         .collect()
 }
 
-/// The variant of the system `name` of `components` that binds `set` to each of them.
-pub fn system_structure(name: &str, components: &[Component], set: &ParameterSet) -> String {
+/// A variant of the system `name` of `components` that binds `sets`, in order, to each of them.
+pub fn system_structure(name: &str, components: &[Component], sets: &[&ParameterSet]) -> String {
     let mut quantities = Vec::new();
     let components = components
         .iter()
@@ -299,10 +302,13 @@ pub fn system_structure(name: &str, components: &[Component], set: &ParameterSet
                 source: format!("resources/{}", c.fmu),
                 connectors: Connectors { connectors },
                 bindings: ParameterBindings {
-                    bindings: vec![ParameterBinding {
-                        mime_type: "application/x-ssp-parameter-set",
-                        source: set.file(),
-                    }],
+                    bindings: sets
+                        .iter()
+                        .map(|set| ParameterBinding {
+                            mime_type: "application/x-ssp-parameter-set",
+                            source: set.file(),
+                        })
+                        .collect(),
                 },
             }
         })
@@ -313,7 +319,7 @@ pub fn system_structure(name: &str, components: &[Component], set: &ParameterSet
         osp: OSP,
         version: "1.0",
         name: name.to_string(),
-        description: format!("6-PSU wind-tunnel manipulator {name} with payload {}", set.name),
+        description: format!("6-PSU wind-tunnel manipulator {name} with payload {}", sets[sets.len() - 1].name),
         system: System { name: name.to_string(), elements: Elements { components } },
         units: units(quantities),
         default_experiment: DefaultExperiment {
@@ -352,13 +358,17 @@ pub fn parameter_values(set: &ParameterSet) -> String {
     })
 }
 
-/// The files of the `.ssp` archive besides the FMUs: one variant per set (the first is the
-/// default, `SystemStructure.ssd`) and the sets' `.ssv`.
+/// The files of the `.ssp` archive besides the FMUs: the default variant (binding every set,
+/// the first, the rig's own, first and last), one variant per other set, and the sets' `.ssv`.
 pub fn entries(name: &str, components: &[Component], sets: &[ParameterSet]) -> Vec<(String, Vec<u8>)> {
-    let mut entries = Vec::new();
-    for (k, set) in sets.iter().enumerate() {
-        let variant = if k == 0 { DEFAULT_VARIANT.to_string() } else { format!("{}.ssd", set.name) };
-        entries.push((variant, system_structure(name, components, set).into_bytes()));
+    let (own, payloads) = sets.split_first().expect("the rig's own parameter set");
+    let mut default: Vec<&ParameterSet> = sets.iter().collect();
+    if !payloads.is_empty() {
+        default.push(own);
+    }
+    let mut entries = vec![(DEFAULT_VARIANT.to_string(), system_structure(name, components, &default).into_bytes())];
+    for set in payloads {
+        entries.push((format!("{}.ssd", set.name), system_structure(name, components, &[set]).into_bytes()));
     }
     for set in sets {
         entries.push((set.file(), parameter_values(set).into_bytes()));
@@ -390,8 +400,8 @@ mod tests {
 
     #[test]
     fn each_set_has_its_variant_and_file() {
-        let entries = entries("wind_tunnel", &components(), &sets());
-        let names: Vec<&str> = entries.iter().map(|(n, _)| n.as_str()).collect();
+        let written = entries("wind_tunnel", &components(), &sets());
+        let names: Vec<&str> = written.iter().map(|(n, _)| n.as_str()).collect();
         assert_eq!(
             names,
             [
@@ -401,18 +411,30 @@ mod tests {
                 "resources/heavy_transport.ssv"
             ]
         );
-        let default = String::from_utf8(entries[0].1.clone()).unwrap();
-        let variant = String::from_utf8(entries[1].1.clone()).unwrap();
-        // One binding per component, each to its variant's set.
-        assert_eq!(default.matches("<ssd:ParameterBinding ").count(), 2);
-        assert_eq!(default.matches("source=\"resources/wind_tunnel.ssv\"").count(), 2);
-        assert_eq!(variant.matches("source=\"resources/heavy_transport.ssv\"").count(), 2);
-        assert!(!variant.contains("wind_tunnel.ssv"));
+        let default = String::from_utf8(written[0].1.clone()).unwrap();
+        let variant = String::from_utf8(written[1].1.clone()).unwrap();
+        // The default binds the rig's own set first and last, the payload in between; the
+        // payload's variant binds it alone, to each component.
+        let bindings = |text: &str| -> Vec<String> {
+            text.lines()
+                .filter_map(|l| l.split("source=\"resources/").nth(1))
+                .map(|s| s.split('"').next().unwrap().to_string())
+                .collect()
+        };
+        let own = ["wind_tunnel.ssv", "heavy_transport.ssv", "wind_tunnel.ssv"];
+        assert_eq!(bindings(&default).iter().filter(|b| b.ends_with(".ssv")).collect::<Vec<_>>(), [own, own].concat());
+        assert_eq!(
+            bindings(&variant).iter().filter(|b| b.ends_with(".ssv")).collect::<Vec<_>>(),
+            ["heavy_transport.ssv"; 2]
+        );
+        // Without payloads, one binding.
+        let alone = String::from_utf8(entries("wind_tunnel", &components()[..1], &sets()[..1])[0].1.clone()).unwrap();
+        assert_eq!(alone.matches("<ssd:ParameterBinding ").count(), 1);
     }
 
     #[test]
     fn connectors_are_the_inputs_and_outputs_with_units() {
-        let text = system_structure("wind_tunnel", &components()[..1], &sets()[0]);
+        let text = system_structure("wind_tunnel", &components()[..1], &[&sets()[0]]);
         let rigid = variables::table(Model::Rigid);
         let count = |c: Causality| rigid.iter().filter(|v| v.causality == c).count();
         assert_eq!(text.matches("kind=\"input\"").count(), count(Causality::Input));
