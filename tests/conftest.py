@@ -33,12 +33,15 @@ def fmus():
     return {"fmi2": FMI2, "fmi3": FMI3}
 
 
-def reference_csv(path, settings=(), geometry=None, held=False):
+def reference_csv(path, settings=(), geometry=None, held=False, amplitude=None):
     """Runs the Rust numeric (Newton-Euler) reference and loads its CSV; `held`: each row for
-    the previous row's motion extrapolated over the step, what co-simulation reports."""
+    the previous row's motion extrapolated over the step, what co-simulation reports;
+    `amplitude` of the pitch in degrees (0: the home pose at rest)."""
     command = ["cargo", "run", "--quiet", "--release", "--locked", "-p", "psu6-model", "--bin", "psu6-reference", "--", "--out", str(path)]
     if held:
         command.append("--held")
+    if amplitude is not None:
+        command += ["--amplitude", repr(amplitude)]
     if geometry is not None:
         command += ["--geometry", str(geometry)]
     for name, value in settings:

@@ -6,11 +6,12 @@ cd "$(dirname "$0")/.."
 
 # libclang: the `fmi` importer crate (the FMU's importer tests and the CLI's `importer` feature)
 # generates its bindings with bindgen. debootstrap: an old Linux to load the FMUs in. valgrind:
-# memcheck of whole FMI call sequences.
+# memcheck of whole FMI call sequences. libtbb12: the Ecos co-simulation engine links it.
 missing=()
 ldconfig -p | grep -q 'libclang[-.0-9]*\.so' || missing+=(libclang-dev)
 command -v debootstrap >/dev/null || missing+=(debootstrap)
 command -v valgrind >/dev/null || missing+=(valgrind)
+ldconfig -p | grep -q 'libtbb\.so\.12' || missing+=(libtbb12)
 if [ ${#missing[@]} -gt 0 ]; then
     apt-get update -qq
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"
@@ -30,8 +31,10 @@ export PSU6_OLD_ROOT="$OLD_ROOT"
 [ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/python -m pip install -q --disable-pip-version-check -r tests/requirements.txt
 
-# The FMUs of the default rig (target/fmu), used by the fmpy tests and the importer tests.
-cargo run --release --locked --bin psu6 -- fmu --geometry model/geometry/wind_tunnel.toml --out target/fmu
+# The FMUs of the default rig (target/fmu), used by the fmpy tests and the importer tests, and
+# its SSP package with a second payload (the engine tests choose between them).
+cargo run --release --locked --bin psu6 -- fmu --geometry model/geometry/wind_tunnel.toml --out target/fmu \
+    --payload model/geometry/payloads/heavy_transport.toml
 
 # Rust: model, generator, generated code against the numeric reference, FMU core, importer, CLI
 # (the tests that need the built FMUs fail here instead of skipping).
@@ -44,5 +47,5 @@ SKEW="$PWD/codegen/equations/tests/skew_rig.toml"
 cargo run --release --locked --bin psu6 -- fmu --geometry "$SKEW" --out target/fmu-skew
 PSU6_GEOMETRY="$SKEW" cargo test --release --locked --workspace --all-features --test against_model
 
-# The FMUs through fmpy, fmutool and ctypes.
+# The FMUs through fmpy, fmutool, ctypes and the co-simulation engines (libcosim, Ecos, a container).
 .venv/bin/python -m pytest -q tests

@@ -1,9 +1,9 @@
 //! Writes the numeric (Newton–Euler) reference of the pure-pitch case as CSV, for the FMU tests:
 //!
-//! `psu6-reference [--geometry FILE] [--out FILE] [--set platform_mass=30 ...] [--held]`
+//! `psu6-reference [--geometry FILE] [--out FILE] [--set platform_mass=30 ...] [--held] [--amplitude DEG]`
 //!
-//! Columns: time, the 18 pose inputs, L1..L6, L1_dot.., L1_ddot.., F1..F6; 10° at 1 Hz over
-//! 2 s every 1 ms, no load. Values are printed exactly (shortest round-trip form). With
+//! Columns: time, the 18 pose inputs, L1..L6, L1_dot.., L1_ddot.., F1..F6; 10° (or `--amplitude`;
+//! 0 holds the home pose) at 1 Hz over 2 s every 1 ms, no load. Values are printed exactly (shortest round-trip form). With
 //! `--held`, each row after the first is for the previous row's motion extrapolated over the
 //! 1 ms (pose q + q̇·h + ½·q̈·h², rate q̇ + q̈·h): what a co-simulation FMU reports after a step.
 
@@ -17,6 +17,7 @@ use psu6_model::{motion, Motion, PlatformInertia, Rig, Wrench};
 fn run() -> Result<(), String> {
     let mut args = std::env::args().skip(1);
     let (mut geometry, mut out, mut settings, mut held) = (DEFAULT_GEOMETRY_PATH.to_string(), None, Vec::new(), false);
+    let mut amplitude_deg: f64 = 10.0;
     while let Some(arg) = args.next() {
         let mut value = || args.next().ok_or_else(|| format!("{arg} needs a value"));
         match arg.as_str() {
@@ -24,6 +25,10 @@ fn run() -> Result<(), String> {
             "--out" => out = Some(value()?),
             "--set" => settings.push(value()?),
             "--held" => held = true,
+            "--amplitude" => {
+                let text = value()?;
+                amplitude_deg = text.parse().map_err(|_| format!("--amplitude {text}: not a number of degrees"))?;
+            }
             other => return Err(format!("unknown argument {other:?}")),
         }
     }
@@ -45,7 +50,7 @@ fn run() -> Result<(), String> {
     text.push('\n');
     for k in 0..=2000 {
         let (t, h) = (k as f64 * 1e-3, 1e-3);
-        let pitch = |t: f64| motion::pure_pitch(10f64.to_radians(), 1.0, t);
+        let pitch = |t: f64| motion::pure_pitch(amplitude_deg.to_radians(), 1.0, t);
         let m = match (held, k) {
             (true, 1..) => {
                 let p = pitch(t - h);
