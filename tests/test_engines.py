@@ -14,7 +14,10 @@ What each engine feeds the rig at a step, against which the slider forces are co
 libcosim 0.0.6 crashes (SIGSEGV) on loading any FMI 3 FMU, so FMI 3 is run in Ecos only.
 libcosim's FMI Library also logs "Start attribute is required for this causality, variability
 and initial combination" for `time`: a bug of that FMI Library (fmi-library#21, fixed in
-#129), the FMI 2 standard forbids a start value on the independent variable.
+#129), the FMI 2 standard forbids a start value on the independent variable. Ecos prints
+'Function "fmi3GetVersion" is not provided by this FMU.' on adding an FMI 3 FMU, which does
+export it (it returns "3.0" through dlopen): its FMI library's placeholder, called before the
+FMU's functions are loaded; the simulation is unaffected.
 """
 
 import math
@@ -91,9 +94,10 @@ def test_libcosim_0_0_6_crashes_on_fmi3_fmus(source, tmp_path):
     assert done.returncode == -11, (done.returncode, done.stderr[-2000:])
 
 
-def replay(path, inputs_after_step, step=1e-3, steps=1000, names=FORCES + [f"N{i}" for i in range(1, 7)]):
+def replay(path, inputs_after_step, tolerance=None, step=1e-3, steps=1000, names=FORCES + [f"N{i}" for i in range(1, 7)]):
     """The call sequence of an engine, through fmpy's FMI 2 API: the pitch at each step's start
-    (or, `inputs_after_step`, set again at its end before the outputs are read)."""
+    (or, `inputs_after_step`, set again at its end before the outputs are read); the elastic
+    FMU's `integrator_tolerance` if given."""
     from fmpy import extract
     from fmpy.fmi2 import FMU2Slave
 
@@ -105,6 +109,8 @@ def replay(path, inputs_after_step, step=1e-3, steps=1000, names=FORCES + [f"N{i
     command = lambda t: [a * math.sin(w * t), a * w * math.cos(w * t), -a * w * w * math.sin(w * t)]
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
+    if tolerance is not None:
+        fmu.setReal([vr["integrator_tolerance"]], [tolerance])
     fmu.enterInitializationMode()
     fmu.setReal(pitch, command(0.0))
     fmu.exitInitializationMode()
@@ -135,6 +141,12 @@ def test_the_elastic_fmu_runs_in_the_engines_as_through_the_c_api(source, tmp_pa
     # The other engine's timing is far off.
     got, unlike = np.array([result[n] for n in FORCES]), np.array([other[n] for n in FORCES])
     assert np.max(np.abs(got - unlike)) / np.max(np.abs(unlike)) > 1e-4
+    # And the default tolerance keeps its promise against a tight integration of the same
+    # calls (the FMU at 1e-11, itself checked against the Newton–Euler model's Runge–Kutta
+    # integration in fmu/src/elastic_cosimulation.rs).
+    tight = replay(ELASTIC["fmi2"], inputs_after_step=ecos, tolerance=1e-11)
+    exact = np.array([tight[n] for n in FORCES])
+    assert np.max(np.abs(got - exact)) / np.max(np.abs(exact)) < 1e-4
     # The ripple is there: the elastic forces are not the rigid ones.
     assert np.ptp(result["N1"]) > 1.0
 

@@ -224,17 +224,21 @@ impl Checker<'_> {
     }
 }
 
+/// A geometry or payload file's text.
+fn read(path: &Path) -> Result<String, GeometryError> {
+    std::fs::read_to_string(path).map_err(|e| GeometryError {
+        file: path.to_path_buf(),
+        key: String::new(),
+        chain: None,
+        message: format!("cannot read: {e}"),
+    })
+}
+
 impl Rig {
     /// Reads and validates a geometry file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Rig, GeometryError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| GeometryError {
-            file: path.to_path_buf(),
-            key: String::new(),
-            chain: None,
-            message: format!("cannot read: {e}"),
-        })?;
-        Rig::from_toml_str(&text, path)
+        Rig::from_toml_str(&read(path)?, path)
     }
 
     /// Parses and validates geometry text; `file` is only used in messages.
@@ -578,13 +582,7 @@ impl Payload {
     /// Reads and validates a payload file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Payload, GeometryError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| GeometryError {
-            file: path.to_path_buf(),
-            key: String::new(),
-            chain: None,
-            message: format!("cannot read: {e}"),
-        })?;
-        Payload::from_toml_str(&text, path)
+        Payload::from_toml_str(&read(path)?, path)
     }
 
     /// Parses and validates payload text; `file` names it in messages and gives the default name.
