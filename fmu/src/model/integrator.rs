@@ -48,8 +48,12 @@ pub fn integrate<const N: usize, E>(
         if steps == MAX_STEPS {
             return Err(Stop::StepSize { t, h: proposal });
         }
-        let last = t + proposal >= t1 || t1 - (t + proposal) < 1e-12 * span;
-        let step = if last { t1 - t } else { proposal };
+        // The rest of the span in equal steps no longer than the proposal: no long step
+        // followed by a short one, and the long one more often rejected.
+        let rest = t1 - t;
+        let count = (rest / proposal * (1.0 - 1e-12)).ceil().max(1.0);
+        let last = count <= 1.0;
+        let step = if last { rest } else { rest / count };
         let mut stage = [0.0; N];
         for s in 0..6 {
             for (i, value) in stage.iter_mut().enumerate() {
