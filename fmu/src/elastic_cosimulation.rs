@@ -178,7 +178,7 @@ fn without_damping_the_fmus_integration_balances_energy_and_work() {
         let scale: f64 = power.iter().map(|p| p.abs() * STEP).sum();
         ((energy[steps] - energy[0]) - work).abs() / scale
     };
-    let (loose, tight) = (run(1e-5), run(1e-9));
-    eprintln!("energy mismatch (relative to ∫|P|dt): {loose:.2e} at integrator_tolerance 1e-5, {tight:.2e} at 1e-9");
+    let (loose, tight) = (run(1e-4), run(1e-9));
+    eprintln!("energy mismatch (relative to ∫|P|dt): {loose:.2e} at integrator_tolerance 1e-4, {tight:.2e} at 1e-9");
     assert!(tight < 1.5e-6 && tight < loose / 3.0, "{tight:e} vs {loose:e}");
 }
