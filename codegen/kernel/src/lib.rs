@@ -1,19 +1,21 @@
 //! psu6-kernel: the fixed, hand-written part of the generated equations. The generator
 //! (psu6-codegen) emits only what follows from a geometry; everything else it calls lives here,
 //! where it is linted and tested like any other code: the results and errors of the generated
-//! functions, [`Pair`] (two chains computed side by side), the 6×6 solves and the Jacobian's
-//! condition number.
+//! functions, [`Pair`] (two chains computed side by side), the 6×6 solves, the Jacobian's
+//! condition number and the angles' [`sin_cos`].
 
 pub mod condition;
 mod derivatives;
 mod pair;
 mod solve;
 mod symmetric;
+mod trig;
 
 pub use derivatives::{Derivatives, ElasticDerivatives, ElasticPartials};
 pub use pair::Pair;
 pub use solve::{solve_transposed, Real};
 pub use symmetric::{solve_symmetric, SymmetricFactor};
+pub use trig::sin_cos;
 
 /// Why a state has no valid result; chains are 1-based.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -149,13 +149,13 @@ impl<'a> Body<'a> {
         quote!(#ident)
     }
 
-    /// sin and cos of one angle in one `sin_cos` call.
+    /// sin and cos of one angle in one call of the kernel's `sin_cos`.
     fn sin_cos(&mut self, e: Expr, angle: Expr) -> TokenStream {
         let operand = self.scalar(angle);
         let (sin, cos) = (self.graph.find(Node::Sin(angle)), self.graph.find(Node::Cos(angle)));
         let (sin, cos) = (sin.expect("sin is in the graph"), cos.expect("cos is in the graph"));
         let (si, ci) = (format_ident!("sin_{}", sin.index()), format_ident!("cos_{}", cos.index()));
-        self.tokens.extend(quote!(let (#si, #ci) = #operand.sin_cos();));
+        self.tokens.extend(quote!(let (#si, #ci) = sin_cos(#operand);));
         self.idents.insert(sin, si);
         self.idents.insert(cos, ci);
         let ident = &self.idents[&e];
