@@ -44,7 +44,23 @@ pub struct ElasticModel {
     /// ∂(unknowns)/∂(states, inputs) at the last valid evaluation, once asked for.
     derivatives: ElasticOutputDerivatives,
     derivatives_known: bool,
+    /// The evaluation the integrator's last stage made at the end of the last co-simulation
+    /// step, which is the outputs' evaluation there: `update` takes it while nothing it was made
+    /// from has changed.
+    last_stage: Option<LastStage>,
 }
+
+/// An evaluation of the model and what it was made from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct LastStage {
+    from: EvaluatedFrom,
+    command: Command,
+    sliders: SliderMotion,
+    solution: ElasticSolution,
+}
+
+/// Everything an evaluation reads: time, inputs' time, inputs, parameters, states.
+type EvaluatedFrom = [f64; 2 + 24 + 12 + 12];
 
 impl Default for ElasticModel {
     fn default() -> Self {
@@ -64,12 +80,13 @@ impl Default for ElasticModel {
             step_size: 0.0,
             derivatives: ElasticOutputDerivatives([[0.0; COLUMNS]; ROWS_USED]),
             derivatives_known: false,
+            last_stage: None,
         }
     }
 }
 
 /// The commanded motion at a time: pose, rate, acceleration.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Command {
     q: [f64; 6],
     q_dot: [f64; 6],
@@ -286,6 +303,23 @@ impl ElasticModel {
         (TABLE.read(&self.values, Key::ActualPose), TABLE.read(&self.values, Key::ActualPoseRate))
     }
 
+    /// What an evaluation now reads, to tell whether an earlier one still holds.
+    fn evaluated_from(&self) -> EvaluatedFrom {
+        let mut from = [0.0; 2 + 24 + 12 + 12];
+        let parts = [
+            &[self.values[elastic::TIME], self.inputs_time][..],
+            &self.values[elastic::INPUTS],
+            &self.values[elastic::PLATFORM_PARAMETERS.start..elastic::SPRING_PARAMETERS.end],
+            &self.values[elastic::STATES],
+        ];
+        let mut at = 0;
+        for part in parts {
+            from[at..at + part.len()].copy_from_slice(part);
+            at += part.len();
+        }
+        from
+    }
+
     fn solve(&self, q: &[f64; 6], q_dot: &[f64; 6], sliders: &SliderMotion) -> Result<ElasticSolution, String> {
         let (load, platform, spring) = self.parameters();
         psu6_equations::elastic_evaluate(q, q_dot, sliders, &load, &platform, &spring)
@@ -360,14 +394,23 @@ impl ElasticModel {
         self.reachable = false;
         check_inputs(&TABLE, &self.values)?;
         let command = self.command();
-        let sliders = command.sliders()?;
+        let from = self.evaluated_from();
+        let last = self.last_stage.take().filter(|last| last.from == from && last.command == command);
+        let sliders = match &last {
+            Some(last) => last.sliders,
+            None => command.sliders()?,
+        };
         if !self.started {
             let q = self.quasi_static(&command)?;
             TABLE.write(&mut self.values, Key::ActualPose, &q);
             TABLE.write(&mut self.values, Key::ActualPoseRate, &command.q_dot);
         }
         let (q, q_dot) = self.state();
-        let solution = self.solve(&q, &q_dot, &sliders)?;
+        let solution = match last {
+            // Bit for bit what solve gives: the same function of the same numbers.
+            Some(last) => last.solution,
+            None => self.solve(&q, &q_dot, &sliders)?,
+        };
         let pose_error = sub(&q, &command.q);
         let outputs: [&[f64]; 5] = [&sliders.s, &solution.forces, &pose_error, &solution.tensions, &solution.q_ddot];
         let groups: [(Key, &[f64]); 5] = std::array::from_fn(|i| (OUTPUTS[i], outputs[i]));
@@ -435,15 +478,24 @@ impl ElasticModel {
             };
             block(0..6, deflection).max(block(6..12, deflection * 1e3))
         };
+        // The stages at the span's end evaluate everything the outputs need: the last of them
+        // is the outputs' evaluation after the step.
+        let mut at_end: Option<([f64; 12], Command, SliderMotion, ElasticSolution)> = None;
         let derivative = |tau: f64, y: &[f64; 12]| -> Result<[f64; 12], String> {
             let command = start.ahead(tau);
             let sliders = command.sliders()?;
             let deviation: [f64; 6] = y[..6].try_into().expect("six");
             let rate: [f64; 6] = y[6..].try_into().expect("six");
-            let (load, platform, spring) = self.parameters();
             let (q, q_dot) = (add(&command.q, &deviation), add(&command.q_dot, &rate));
-            let q_ddot = psu6_equations::elastic_acceleration(&q, &q_dot, &sliders, &load, &platform, &spring)
-                .map_err(|e| format!("the elastic model: {}", describe(&e)))?;
+            let q_ddot = if tau == span {
+                let solution = self.solve(&q, &q_dot, &sliders)?;
+                at_end = Some((*y, command, sliders, solution));
+                solution.q_ddot
+            } else {
+                let (load, platform, spring) = self.parameters();
+                psu6_equations::elastic_acceleration(&q, &q_dot, &sliders, &load, &platform, &spring)
+                    .map_err(|e| format!("the elastic model: {}", describe(&e)))?
+            };
             let mut dy = [0.0; 12];
             dy[..6].copy_from_slice(&rate);
             dy[6..].copy_from_slice(&sub(&q_ddot, &command.q_ddot));
@@ -469,6 +521,12 @@ impl ElasticModel {
         TABLE.write(&mut self.values, Key::ActualPoseRate, &add(&end.q_dot, &rate));
         self.step_size = step_size;
         self.set_time(time);
+        self.last_stage = at_end.filter(|(at, ..)| *at == y).map(|(_, command, sliders, solution)| LastStage {
+            from: self.evaluated_from(),
+            command,
+            sliders,
+            solution,
+        });
         Ok(())
     }
 

@@ -10,19 +10,31 @@ pub enum Stop<E> {
     StepSize { t: f64, h: f64 },
 }
 
-/// Dormand & Prince (1980), RK5(4)7M.
+/// Dormand & Prince (1980), RK5(4)7M (row s of A: the weights of k[0..=s]).
 const C: [f64; 6] = [1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
-const A: [&[f64]; 6] = [
-    &[1.0 / 5.0],
-    &[3.0 / 40.0, 9.0 / 40.0],
-    &[44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0],
-    &[19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0],
-    &[9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0],
-    &[35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+const A: [[f64; 6]; 6] = [
+    [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
+    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
+    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
 ];
 /// The fifth-order solution minus the embedded fourth-order one.
 const E: [f64; 7] =
     [71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0];
+
+/// `Σ_j weights[j]·k[j]`, component by component.
+#[inline(always)]
+fn combination<const N: usize>(weights: &[f64], k: &[[f64; N]]) -> [f64; N] {
+    let mut sum = [0.0; N];
+    for (weight, row) in weights.iter().zip(k) {
+        for (total, value) in sum.iter_mut().zip(row) {
+            *total += weight * value;
+        }
+    }
+    sum
+}
 
 /// The most steps one call may take: far beyond any communication step the model meets.
 const MAX_STEPS: usize = 1_000_000;
@@ -56,18 +68,17 @@ pub fn integrate<const N: usize, E>(
         let step = if last { rest } else { rest / count };
         let mut stage = [0.0; N];
         for s in 0..6 {
+            let increment = combination(&A[s][..=s], &k[..=s]);
             for (i, value) in stage.iter_mut().enumerate() {
-                let increment: f64 = A[s].iter().enumerate().map(|(j, a)| a * k[j][i]).sum();
-                *value = y[i] + step * increment;
+                *value = y[i] + step * increment[i];
             }
-            let at = if s >= 4 { t + step } else { t + C[s] * step };
+            // The last step's end is the span's end exactly (the solution is placed there).
+            let end = if last { t1 } else { t + step };
+            let at = if s >= 4 { end } else { t + C[s] * step };
             k[s + 1] = f(at, &stage).map_err(|error| Stop::Derivative { t: at, error })?;
         }
         // `stage` is now the fifth-order solution (A's last row is its weights).
-        let mut estimate = [0.0; N];
-        for (i, value) in estimate.iter_mut().enumerate() {
-            *value = step * E.iter().enumerate().map(|(j, e)| e * k[j][i]).sum::<f64>();
-        }
+        let estimate = combination(&E, &k).map(|e| step * e);
         let finite = stage.iter().chain(&estimate).all(|v| v.is_finite());
         let norm = if finite { error_norm(&estimate, y, &stage) } else { f64::NAN };
         // A non-finite estimate is a step far too long.
