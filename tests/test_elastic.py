@@ -73,7 +73,7 @@ def test_the_model_description_declares_states_and_parameters(elastic):
     assert states[:2] == ["actual_x", "actual_y"] and states[-1] == "actual_yaw_dot"
     start = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
     assert float(start["strut_stiffness"]) == pytest.approx(2.1e11 * 2.3e-4 / 1.4, rel=1e-15)
-    assert float(start["strut_damping"]) == 200.0 and float(start["integrator_tolerance"]) == 1e-6
+    assert float(start["strut_damping"]) == 200.0 and float(start["integrator_tolerance"]) == 1e-5
     assert md.guid != read_model_description(str(FMU_DIR / "wind_tunnel.fmu")).guid
 
 

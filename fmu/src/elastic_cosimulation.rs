@@ -125,7 +125,9 @@ fn accelerating(t: f64) -> Motion {
 }
 
 /// With c = 0 the change of kinetic, gravity and spring energy equals the sliders' work plus
-/// the load's, along the FMU's own integration; the mismatch shrinks with its tolerance.
+/// the load's, along the FMU's own integration, to the quadrature's accuracy, at the default
+/// tolerance as at a tight one; energies of a platform 0.1% heavier show as a mismatch many
+/// times that.
 #[test]
 #[cfg_attr(debug_assertions, ignore = "seconds in release, minutes in debug")]
 fn without_damping_the_fmus_integration_balances_energy_and_work() {
@@ -133,7 +135,7 @@ fn without_damping_the_fmus_integration_balances_energy_and_work() {
     let rig = built_rig();
     let spring = Spring { damping: 0.0, ..Spring::of(&rig).unwrap() };
     let steps = 200;
-    let run = |tolerance: f64| -> f64 {
+    let run = |tolerance: f64, energy_platform: &psu6_model::PlatformInertia| -> f64 {
         let c = instantiate_quietly(crate::model::Which::Elastic, "energy");
         let set = |refs: &[u32], values: &[f64]| {
             assert_eq!(unsafe { fmi2SetReal(c, refs.as_ptr(), refs.len(), values.as_ptr()) }, 0);
@@ -168,7 +170,7 @@ fn without_damping_the_fmus_integration_balances_energy_and_work() {
             }
             let state = elastic::State { q: get(Key::ActualPose), q_dot: get(Key::ActualPoseRate) };
             let sliders = rig.slider_command(&accelerating(t)).unwrap();
-            energy.push(rig.elastic_energies(&rig.platform, &spring, &state, &sliders).total());
+            energy.push(rig.elastic_energies(energy_platform, &spring, &state, &sliders).total());
             power.push(get(Key::SliderForce).dot(&sliders.s_dot) + rig.elastic_load_power(&state, &load()));
         }
         unsafe { fmi2FreeInstance(c) };
@@ -178,7 +180,12 @@ fn without_damping_the_fmus_integration_balances_energy_and_work() {
         let scale: f64 = power.iter().map(|p| p.abs() * STEP).sum();
         ((energy[steps] - energy[0]) - work).abs() / scale
     };
-    let (loose, tight) = (run(1e-4), run(1e-9));
-    eprintln!("energy mismatch (relative to ∫|P|dt): {loose:.2e} at integrator_tolerance 1e-4, {tight:.2e} at 1e-9");
-    assert!(tight < 1.5e-6 && tight < loose / 3.0, "{tight:e} vs {loose:e}");
+    let default = run(crate::facts::DEFAULT_INTEGRATOR_TOLERANCE, &rig.platform);
+    let tight = run(1e-9, &rig.platform);
+    let wrong = run(1e-9, &psu6_model::PlatformInertia { mass: rig.platform.mass * 1.001, ..rig.platform.clone() });
+    eprintln!(
+        "energy mismatch (relative to ∫|P|dt): {default:.2e} at the default integrator_tolerance, {tight:.2e} at 1e-9, {wrong:.2e} with a platform 0.1% heavier"
+    );
+    assert!(default < 1.5e-6 && tight < 1.5e-6, "{default:e}, {tight:e}");
+    assert!(wrong > 10.0 * default.max(tight), "{wrong:e}");
 }

@@ -20,4 +20,4 @@ pub fn elastic_guid(fingerprint: u128) -> String {
 
 /// The elastic FMU's default `integrator_tolerance`: at it a co-simulation step of 1 ms costs a
 /// few evaluations and the slider forces stay within 1e-4 of a tight integration.
-pub const DEFAULT_INTEGRATOR_TOLERANCE: f64 = 1e-6;
+pub const DEFAULT_INTEGRATOR_TOLERANCE: f64 = 1e-5;

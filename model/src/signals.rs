@@ -708,7 +708,7 @@ pub mod elastic {
     const TOLERANCE: &[Listed] = &[Listed {
         name: "integrator_tolerance",
         quantity: Quantity::Dimensionless,
-        description: "relative tolerance of the co-simulation integrator (embedded Runge–Kutta 5(4))",
+        description: "relative tolerance of the co-simulation integrator (embedded Runge–Kutta 6(5))",
         min: Some(0.0),
     }];
 

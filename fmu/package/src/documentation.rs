@@ -37,8 +37,8 @@ matrix in q, K = k·Σ∇l·∇lᵀ (computed when read).</p>
 <p>Initialization starts quasi-statically: the state's rate is the commanded rate and its pose the
 elastic equilibrium that supplies exactly the commanded acceleration (no start-up transient).
 In model exchange the importer integrates the states. In co-simulation the FMU integrates them over
-each step [t, t+h] with an embedded Runge–Kutta 5(4) method (relative accuracy
-<code>integrator_tolerance</code>, default 1e-6), the commanded motion extrapolated from the inputs at
+each step [t, t+h] with Verner's embedded Runge–Kutta 6(5) pair (relative accuracy
+<code>integrator_tolerance</code>, default 1e-5), the commanded motion extrapolated from the inputs at
 t (pose q + q̇·τ + ½·q̈·τ², rate q̇ + q̈·τ); the outputs after the step are those at t+h.</p>
 <p>After initialization, directional and adjoint derivatives of the outputs, states and state
 derivatives with respect to the states and the inputs are exact: generated from the same equations

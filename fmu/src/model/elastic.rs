@@ -1,7 +1,7 @@
 //! The elastic-strut model: the inputs are the commanded motion, the sliders follow its rigid
 //! inverse kinematics, and the platform's actual pose and rate are the continuous states.
 //! Model exchange reads the derivatives; co-simulation integrates them over each step with the
-//! commanded motion extrapolated from the step's start (Dormand–Prince 5(4)).
+//! commanded motion extrapolated from the step's start (Verner's Runge–Kutta 6(5) pair).
 
 use nalgebra::{Matrix6, Vector6};
 use psu6_equations::{ElasticSolution, SliderMotion};

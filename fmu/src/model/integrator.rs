@@ -1,5 +1,9 @@
-//! The co-simulation integrator: Dormand–Prince 5(4) with an embedded error estimate, step-size
-//! control and first-same-as-last, on a fixed-size state. No allocation.
+//! The co-simulation integrator: an explicit Runge–Kutta pair with an embedded error estimate,
+//! step-size control and first-same-as-last, on a fixed-size state. No allocation.
+//!
+//! Verner's 6(5) pair, not Dormand–Prince 5(4): for the elastic rig its sixth order takes each
+//! 1 ms communication step in one step at a tolerance where Dormand–Prince needs two, nine
+//! derivatives a step instead of thirteen, and is more accurate there.
 
 /// Why an integration stopped.
 #[derive(Clone, Debug, PartialEq)]
@@ -10,19 +14,92 @@ pub enum Stop<E> {
     StepSize { t: f64, h: f64 },
 }
 
-/// Dormand & Prince (1980), RK5(4)7M (row s of A: the weights of k[0..=s]).
-const C: [f64; 6] = [1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
-const A: [[f64; 6]; 6] = [
-    [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
-    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
-    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
-    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+/// Verner's "most efficient" 6(5) pair (RKV65.IIIXb, 9 stages, the last the next step's
+/// first): row s of A holds the weights of k[0..=s] for stage s + 1, C the stages' nodes.
+const STAGES: usize = 9;
+const C: [f64; STAGES - 1] =
+    [3.0 / 50.0, 1439.0 / 15000.0, 1439.0 / 10000.0, 4973.0 / 10000.0, 389.0 / 400.0, 1999.0 / 2000.0, 1.0, 1.0];
+#[allow(clippy::excessive_precision)]
+const A: [[f64; STAGES - 1]; STAGES - 1] = [
+    [0.6e-1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [
+        0.1923996296296296296296296296296296296296e-1,
+        0.7669337037037037037037037037037037037037e-1,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    [0.35975e-1, 0.0, 0.107925, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [
+        1.318683415233148260919747276431735612861,
+        0.0,
+        -5.042058063628562225427761634715637693344,
+        4.220674648395413964508014358283902080483,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    [
+        -41.87259166432751461803757780644346812905,
+        0.0,
+        159.4325621631374917700365669070346830453,
+        -122.1192135650100309202516203389242140663,
+        5.531743066200053768252631238332999150076,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    [
+        -54.43015693531650433250642051294142461271,
+        0.0,
+        207.0672513650184644273657173866509835987,
+        -158.6108137845899991828742424365058599469,
+        6.991816585950242321992597280791793907096,
+        -0.1859723106220323397765171799549294623692e-1,
+        0.0,
+        0.0,
+    ],
+    [
+        -54.66374178728197680241215648050386959351,
+        0.0,
+        207.9528062553893734515824816699834244238,
+        -159.2889574744995071508959805871426654216,
+        7.018743740796944434698170760964252490817,
+        -0.1833878590504572306472782005141738268361e-1,
+        -0.5119484997882099077875432497245168395840e-3,
+        0.0,
+    ],
+    // The sixth-order solution's weights.
+    [
+        0.3438957868357036009278820124728322386520e-1,
+        0.0,
+        0.0,
+        0.2582624555633503404659558098586120858767,
+        0.4209371189673537150642551514069801967032,
+        4.405396469669310170148836816197095664891,
+        -176.4831190242986576151740942499002125029,
+        172.3641334014150730294022582711902413315,
+    ],
 ];
-/// The fifth-order solution minus the embedded fourth-order one.
-const E: [f64; 7] =
-    [71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0];
+/// The sixth-order solution minus the embedded fifth-order one.
+#[allow(clippy::excessive_precision)]
+const E: [f64; STAGES] = [
+    0.3438957868357036009278820124728322386520e-1 - 0.4909967648382489730906854927971225836479e-1,
+    0.0,
+    0.0,
+    0.2582624555633503404659558098586120858767 - 0.2251112229516524153401395320539875329485,
+    0.4209371189673537150642551514069801967032 - 0.4694682253029562039431948525047387412553,
+    4.405396469669310170148836816197095664891 - 0.8065792249988867707634161808995217981443,
+    -176.4831190242986576151740942499002125029,
+    172.3641334014150730294022582711902413315 + 0.6071194891777959797672951465256217122488,
+    -0.5686113944047569241147603178766138153594e-1,
+];
+/// The error estimate's order in the step: the step scales as its inverse root.
+const ESTIMATE_ORDER: f64 = 6.0;
 
 /// `Σ_j weights[j]·k[j]`, component by component.
 #[inline(always)]
@@ -53,7 +130,7 @@ pub fn integrate<const N: usize, E>(
     let mut t = t0;
     // The step the error control asks for; a step is shorter only where the span ends.
     let mut proposal = if *h > 0.0 && h.is_finite() { *h } else { span };
-    let mut k = [[0.0; N]; 7];
+    let mut k = [[0.0; N]; STAGES];
     k[0] = f(t, y).map_err(|error| Stop::Derivative { t, error })?;
     let mut steps = 0;
     while t < t1 {
@@ -67,30 +144,30 @@ pub fn integrate<const N: usize, E>(
         let last = count <= 1.0;
         let step = if last { rest } else { rest / count };
         let mut stage = [0.0; N];
-        for s in 0..6 {
+        for s in 0..STAGES - 1 {
             let increment = combination(&A[s][..=s], &k[..=s]);
             for (i, value) in stage.iter_mut().enumerate() {
                 *value = y[i] + step * increment[i];
             }
             // The last step's end is the span's end exactly (the solution is placed there).
             let end = if last { t1 } else { t + step };
-            let at = if s >= 4 { end } else { t + C[s] * step };
+            let at = if C[s] == 1.0 { end } else { t + C[s] * step };
             k[s + 1] = f(at, &stage).map_err(|error| Stop::Derivative { t: at, error })?;
         }
-        // `stage` is now the fifth-order solution (A's last row is its weights).
+        // `stage` is now the solution (A's last row is its weights).
         let estimate = combination(&E, &k).map(|e| step * e);
         let finite = stage.iter().chain(&estimate).all(|v| v.is_finite());
         let norm = if finite { error_norm(&estimate, y, &stage) } else { f64::NAN };
         // A non-finite estimate is a step far too long.
         let factor = match norm {
             n if n.is_nan() => 0.2,
-            n if n > 0.0 => (0.9 * n.powf(-0.2)).clamp(0.2, 5.0),
+            n if n > 0.0 => (0.9 * n.powf(-1.0 / ESTIMATE_ORDER)).clamp(0.2, 5.0),
             _ => 5.0,
         };
         if norm <= 1.0 {
             t = if last { t1 } else { t + step };
             *y = stage;
-            k[0] = k[6];
+            k[0] = k[STAGES - 1];
             steps += 1;
             // A step cut short by the span's end says nothing against the proposal.
             proposal = if last { proposal.max(step * factor) } else { step * factor };
