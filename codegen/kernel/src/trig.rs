@@ -5,7 +5,8 @@
 use core::f64::consts::FRAC_PI_4;
 
 /// Taylor-like minimax coefficients of sin and cos on [−π/4, π/4] (fdlibm's `__kernel_sin`
-/// and `__kernel_cos`, errors below 2⁻⁵⁸ relative).
+/// and `__kernel_cos`, errors below 2⁻⁵⁸ relative), as published.
+#[allow(clippy::excessive_precision)]
 const S: [f64; 6] = [
     -1.666_666_666_666_663_243_48e-1,
     8.333_333_333_322_489_461_24e-3,
@@ -14,6 +15,7 @@ const S: [f64; 6] = [
     -2.505_076_025_340_686_341_95e-8,
     1.589_690_995_211_550_102_21e-10,
 ];
+#[allow(clippy::excessive_precision)]
 const C: [f64; 6] = [
     4.166_666_666_666_660_190_37e-2,
     -1.388_888_888_887_410_957_49e-3,
@@ -35,7 +37,8 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         // sin x rounds to x (keeping −0) and cos x to 1.
         return (x, 1.0);
     }
-    if !(magnitude <= FRAC_PI_4) {
+    // NaN and infinities go there too.
+    if magnitude > FRAC_PI_4 || magnitude.is_nan() {
         return x.sin_cos();
     }
     let z = x * x;
