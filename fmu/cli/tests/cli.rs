@@ -346,15 +346,16 @@ fn elastic_pitch_csv_has_the_elastic_outputs_and_starts_at_the_numeric_equilibri
         assert!((error - (q[i] - start.q[i])).abs() < 1e-12, "pose error {i}: {error}");
     }
     for row in &rows {
-        // Mirror symmetry under pure pitch, but for rounding: lateral deviations of 1e-14 rad
-        // times a stiffness of 3e7 N/m are 1e-8 of the forces. Steel struts ripple by well
-        // under a newton.
+        // Mirror symmetry under pure pitch, but for rounding, which the integrator's stage
+        // weights (up to ±207) carry into lateral deviations of 1e-12 m and rad: times a
+        // stiffness of 3e7 N/m, up to 4e-7 of the forces. Steel struts ripple by well under a
+        // newton.
         for i in 1..=3 {
-            assert!((row[column(&format!("F{i}"))] - row[column(&format!("F{}", i + 3))]).abs() < 1e-7 * 70.0);
+            assert!((row[column(&format!("F{i}"))] - row[column(&format!("F{}", i + 3))]).abs() < 1e-6 * 70.0);
         }
         let ripple = (1..=6).map(|i| (row[column(&format!("F{i}"))] - row[column(&format!("F{i}_rigid"))]).abs());
         assert!(ripple.fold(0.0, f64::max) < 1.0);
-        assert!(row[column("pose_error_y")].abs() < 1e-13 && row[column("pose_error_roll")].abs() < 1e-12);
+        assert!(row[column("pose_error_y")].abs() < 2e-12 && row[column("pose_error_roll")].abs() < 1e-11);
         assert!(row[column("natural_frequency_1")] > 50.0);
     }
 }
