@@ -513,6 +513,13 @@ impl ElasticModel {
                     psu6_model::display_time(self.time() + t)
                 ))
             }
+            Err(Stop::Budget { t }) => {
+                return Err(format!(
+                    "at t = {}: the integrator took {} steps and did not reach the step's end: make the communication step shorter",
+                    psu6_model::display_time(self.time() + t),
+                    integrator::MAX_STEPS
+                ))
+            }
         }
         let end = start.ahead(span);
         let deviation: [f64; 6] = y[..6].try_into().expect("six");

@@ -10,8 +10,10 @@
 pub enum Stop<E> {
     /// The derivative could not be evaluated at time `t`.
     Derivative { t: f64, error: E },
-    /// The step size fell below what the time resolves, or the step budget ran out.
+    /// The step size fell below what the time resolves.
     StepSize { t: f64, h: f64 },
+    /// [`MAX_STEPS`] steps did not reach the span's end.
+    Budget { t: f64 },
 }
 
 /// Verner's "most efficient" 6(5) pair (RKV65.IIIXb, 9 stages, the last the next step's
@@ -113,8 +115,10 @@ fn combination<const N: usize>(weights: &[f64], k: &[[f64; N]]) -> [f64; N] {
     sum
 }
 
-/// The most steps one call may take: far beyond any communication step the model meets.
-const MAX_STEPS: usize = 1_000_000;
+/// The most steps one call may take: 100 s of the elastic rig's motion at its usual 1 ms steps,
+/// and a fraction of a second of computing: a communication step of 1e308 s ends in an error,
+/// not a hang.
+pub const MAX_STEPS: usize = 100_000;
 
 /// Integrates `y` from `t0` to `t1` with the derivative `f`, each step accepted when
 /// `error_norm(estimate, y_old, y_new) ≤ 1`. `h` is the first step tried and, on return, the
@@ -135,7 +139,7 @@ pub fn integrate<const N: usize, E>(
     let mut steps = 0;
     while t < t1 {
         if steps == MAX_STEPS {
-            return Err(Stop::StepSize { t, h: proposal });
+            return Err(Stop::Budget { t });
         }
         // The rest of the span in equal steps no longer than the proposal: no long step
         // followed by a short one, and the long one more often rejected.
@@ -241,5 +245,9 @@ mod tests {
             relative(1e-8),
         );
         assert!(matches!(blowing_up, Err(Stop::StepSize { .. })), "{blowing_up:?}");
+        // A span more steps long than the budget: it ends there.
+        let endless =
+            integrate::<2, ()>(|_, y| Ok([y[1], -y[0]]), (0.0, 1e7), &mut [1.0, 0.0], &mut 1.0, relative(1e-8));
+        assert!(matches!(endless, Err(Stop::Budget { t }) if t > 0.0 && t < 1e7), "{endless:?}");
     }
 }
