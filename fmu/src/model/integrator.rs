@@ -222,6 +222,48 @@ mod tests {
         assert!(loose_steps < tight_steps / 4, "{loose_steps} vs {tight_steps}");
     }
 
+    /// The tableau's order conditions, so that a coefficient copied wrong shows: each row of A
+    /// sums to its node; the weights b integrate polynomials exactly to degree 5 and satisfy
+    /// the elementary-differential conditions tried (order 6); the embedded weights to degree 4
+    /// (order 5), and not to degree 5, or there would be no estimate.
+    #[test]
+    fn the_tableau_meets_its_order_conditions() {
+        // The sums cancel terms of up to 3e4 (the weights reach ±207): rounding of that order.
+        let close = |a: f64, b: f64, what: &str| assert!((a - b).abs() < 1e-11, "{what}: {a} vs {b}");
+        // Nodes of stages 1..=9 and A as a full matrix (row i: stage i's weights).
+        let c: Vec<f64> = std::iter::once(0.0).chain(C).collect();
+        let a = |i: usize, j: usize| if i == 0 || j >= i { 0.0 } else { A[i - 1][j] };
+        for (i, node) in c.iter().enumerate().skip(1) {
+            close((0..i).map(|j| a(i, j)).sum(), *node, &format!("row {i}"));
+        }
+        let b: Vec<f64> = (0..STAGES).map(|j| a(STAGES - 1, j)).collect();
+        let embedded: Vec<f64> = (0..STAGES).map(|j| b[j] - E[j]).collect();
+        let moment = |w: &[f64], k: i32| (0..STAGES).map(|i| w[i] * c[i].powi(k)).sum::<f64>();
+        for k in 0..6 {
+            close(moment(&b, k), 1.0 / f64::from(k + 1), &format!("b, degree {k}"));
+        }
+        for k in 0..5 {
+            close(moment(&embedded, k), 1.0 / f64::from(k + 1), &format!("embedded, degree {k}"));
+        }
+        assert!((moment(&embedded, 5) - 1.0 / 6.0).abs() > 1e-6, "the embedded pair differs at order six");
+        // Σ b·(A·v) for v = c, c², A·c, …: trees of orders 3 to 6.
+        let times_a =
+            |v: &[f64]| -> Vec<f64> { (0..STAGES).map(|i| (0..STAGES).map(|j| a(i, j) * v[j]).sum()).collect() };
+        let weighted = |w: &[f64], v: &[f64]| (0..STAGES).map(|i| w[i] * v[i]).sum::<f64>();
+        let powers = |k: i32| -> Vec<f64> { c.iter().map(|x| x.powi(k)).collect() };
+        let ac = times_a(&c);
+        close(weighted(&b, &ac), 1.0 / 6.0, "Σ b·A·c");
+        close(weighted(&b, &times_a(&ac)), 1.0 / 24.0, "Σ b·A·A·c");
+        close(weighted(&b, &times_a(&times_a(&ac))), 1.0 / 120.0, "Σ b·A·A·A·c");
+        close(weighted(&b, &times_a(&times_a(&times_a(&ac)))), 1.0 / 720.0, "Σ b·A⁴·c");
+        close(weighted(&b, &times_a(&powers(4))), 1.0 / 30.0, "Σ b·A·c⁴");
+        let c_ac: Vec<f64> = (0..STAGES).map(|i| c[i] * ac[i]).collect();
+        close(weighted(&b, &times_a(&c_ac)), 1.0 / 40.0, "Σ b·A·(c·A·c)");
+        close(weighted(&b, &c_ac), 1.0 / 8.0, "Σ b·c·A·c");
+        let c2_ac: Vec<f64> = (0..STAGES).map(|i| c[i] * c[i] * ac[i]).collect();
+        close(weighted(&b, &c2_ac), 1.0 / 10.0, "Σ b·c²·A·c");
+    }
+
     #[test]
     fn lands_on_the_end_and_reports_failures() {
         let mut y = [0.0, 1.0];
