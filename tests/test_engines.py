@@ -205,7 +205,7 @@ def test_every_system_structure_and_parameter_set_validates_against_the_ssp_1_0_
 
     files = {"SystemStructureDescription.xsd": sorted(package.glob("*.ssd")),
              "SystemStructureParameterValues.xsd": sorted(package.glob("resources/*.ssv"))}
-    assert len(files["SystemStructureDescription.xsd"]) == 2 and len(files["SystemStructureParameterValues.xsd"]) == 2
+    assert len(files["SystemStructureDescription.xsd"]) == 3 and len(files["SystemStructureParameterValues.xsd"]) == 2
     for schema_file, documents in files.items():
         schema = etree.XMLSchema(etree.parse(str(SCHEMA / schema_file)))
         for document in documents:
@@ -254,3 +254,32 @@ def test_ecos_chooses_each_parameter_set_by_name(package, tmp_path, parameter_se
     got = np.array([result[f"rig.F{i}"] for i in range(1, 7)])
     assert np.max(np.abs(got - want)) / np.max(np.abs(want)) < 1e-9
     assert result["elastic.platform_Iyy"] == result["rig.platform_Iyy"]
+
+
+def test_fmpy_runs_the_subsystem_variant_through_the_systems_own_connectors(package, held_reference, tmp_path):
+    """fmpy's SSP runner reads only SystemStructure.ssd, so the package is repacked with
+    Subsystem.ssd in its place. fmpy passes the system's connections after each step, and its
+    connectors start at zero: row k is the motion of row k − 1 extrapolated over the step, the
+    --held row k, from the second row on."""
+    from fmpy.ssp.simulation import simulate_ssp
+
+    repacked = tmp_path / "subsystem.ssp"
+    with zipfile.ZipFile(SSP) as original, zipfile.ZipFile(repacked, "w") as copy:
+        for item in original.infolist():
+            if item.filename != "SystemStructure.ssd":
+                name = "SystemStructure.ssd" if item.filename == "Subsystem.ssd" else item.filename
+                copy.writestr(name, original.read(item.filename))
+    a, w = math.radians(10.0), 2.0 * math.pi
+    pitch = {"pitch": lambda t: a * math.sin(w * t), "pitch_dot": lambda t: a * w * math.cos(w * t),
+             "pitch_ddot": lambda t: -a * w * w * math.sin(w * t)}
+    result = simulate_ssp(str(repacked), stop_time=0.2, step_size=1e-3, input=pitch)
+    after_steps = {"time": result["time"][1:], **{n: result[n][1:] for n in FORCES + POSITIONS}}
+    assert rows(after_steps, held_reference, FORCES) < 1e-12 and rows(after_steps, held_reference, POSITIONS) < 1e-12
+    # The system's inputs reach both components, and the elastic component's outputs are the
+    # system's too, under their own names (its forces start with the transient of fmpy's
+    # inputs jumping from zero, so they are not compared with the rigid ones here).
+    for name in pitch:
+        assert np.array_equal(result[f"rig.{name}"], result[name]) and np.array_equal(result[f"elastic.{name}"], result[name])
+    for i in range(1, 7):
+        assert np.array_equal(result[f"elastic_F{i}"], result[f"elastic.F{i}"]) and np.array_equal(result[f"F{i}"], result[f"rig.F{i}"])
+    assert np.all(np.isfinite(result["elastic_pose_error_pitch"])) and np.ptp(result["elastic_pose_error_pitch"]) > 0

@@ -13,7 +13,8 @@
 //!
 //! The connectors are the components' own. libcosim 0.0.6 and Ecos 0.7.2 both reject a
 //! connection that ends at a connector of the system ("No such node (<xmlattr>.startElement)",
-//! "No element named: "), so the system has no connectors of its own.
+//! "No element named: "), so the variants they load have none; `Subsystem.ssd` has them, for
+//! tools that nest the package.
 
 use serde::Serialize;
 
@@ -27,6 +28,10 @@ const OSP: &str = "http://opensimulationplatform.com/SSP/OSPAnnotations";
 
 /// The name of the default variant, the one engines load from an `.ssp`.
 pub const DEFAULT_VARIANT: &str = "SystemStructure.ssd";
+/// The default variant with the system's own connectors, for a tool that nests the package in
+/// a larger system: the inputs once (to every component), each component's outputs (the
+/// elastic ones prefixed `elastic_`), all with units.
+pub const SUBSYSTEM_VARIANT: &str = "Subsystem.ssd";
 
 /// An FMU in the package: the component's name and the FMU's file name in `resources/`.
 #[derive(Clone, Debug, PartialEq)]
@@ -77,8 +82,31 @@ struct Description {
 struct System {
     #[serde(rename = "@name")]
     name: String,
+    #[serde(rename = "ssd:Connectors", skip_serializing_if = "Option::is_none")]
+    connectors: Option<Connectors>,
     #[serde(rename = "ssd:Elements")]
     elements: Elements,
+    #[serde(rename = "ssd:Connections", skip_serializing_if = "Option::is_none")]
+    connections: Option<Connections>,
+}
+
+#[derive(Serialize)]
+struct Connections {
+    #[serde(rename = "ssd:Connection")]
+    connections: Vec<Connection>,
+}
+
+/// An end without an element is the system's own connector.
+#[derive(Serialize)]
+struct Connection {
+    #[serde(rename = "@startElement", skip_serializing_if = "Option::is_none")]
+    start_element: Option<String>,
+    #[serde(rename = "@startConnector")]
+    start_connector: String,
+    #[serde(rename = "@endElement", skip_serializing_if = "Option::is_none")]
+    end_element: Option<String>,
+    #[serde(rename = "@endConnector")]
+    end_connector: String,
 }
 
 #[derive(Serialize)]
@@ -288,8 +316,61 @@ fn connectors(model: Model) -> Vec<(Connector, Quantity)> {
         .collect()
 }
 
-/// A variant of the system `name` of `components` that binds `sets`, in order, to each of them.
-pub fn system_structure(name: &str, components: &[Component], sets: &[&ParameterSet]) -> String {
+/// The name a component's output has among the system's connectors: the rig's its own, the
+/// others' prefixed with the component (`elastic_F1`).
+fn exposed_name(components: &[Component], component: &Component, name: &str) -> String {
+    if std::ptr::eq(component, &components[0]) {
+        name.to_string()
+    } else {
+        format!("{}_{name}", component.name)
+    }
+}
+
+/// The system's connectors: the inputs once (every component takes them), each component's
+/// outputs.
+fn system_connectors(components: &[Component]) -> Vec<Connector> {
+    let mut all: Vec<Connector> =
+        connectors(components[0].model).into_iter().map(|(c, _)| c).filter(|c| c.kind == "input").collect();
+    for component in components {
+        for (mut connector, _) in connectors(component.model).into_iter().filter(|(c, _)| c.kind == "output") {
+            connector.name = exposed_name(components, component, &connector.name);
+            all.push(connector);
+        }
+    }
+    all
+}
+
+/// Each system input to every component's input of that name, each output to its system
+/// connector.
+fn system_connections(components: &[Component]) -> Vec<Connection> {
+    let mut all = Vec::new();
+    for component in components {
+        for (connector, _) in connectors(component.model) {
+            let element = Some(component.name.clone());
+            let exposed = exposed_name(components, component, &connector.name);
+            all.push(match connector.kind {
+                "input" => Connection {
+                    start_element: None,
+                    start_connector: connector.name.clone(),
+                    end_element: element,
+                    end_connector: connector.name,
+                },
+                _ => Connection {
+                    start_element: element,
+                    start_connector: connector.name,
+                    end_element: None,
+                    end_connector: exposed,
+                },
+            });
+        }
+    }
+    all
+}
+
+/// A variant of the system `name` of `components` that binds `sets`, in order, to each of them;
+/// `exposed`: with the system's own connectors (see [`SUBSYSTEM_VARIANT`]).
+pub fn system_structure(name: &str, components: &[Component], sets: &[&ParameterSet], exposed: bool) -> String {
+    let component_list = components;
     let mut quantities = Vec::new();
     let components = components
         .iter()
@@ -320,7 +401,12 @@ pub fn system_structure(name: &str, components: &[Component], sets: &[&Parameter
         version: "1.0",
         name: name.to_string(),
         description: format!("6-PSU wind-tunnel manipulator {name} with payload {}", sets[sets.len() - 1].name),
-        system: System { name: name.to_string(), elements: Elements { components } },
+        system: System {
+            name: name.to_string(),
+            connectors: exposed.then(|| Connectors { connectors: system_connectors(&component_list) }),
+            elements: Elements { components },
+            connections: exposed.then(|| Connections { connections: system_connections(&component_list) }),
+        },
         units: units(quantities),
         default_experiment: DefaultExperiment {
             start_time: real(START_TIME),
@@ -366,9 +452,12 @@ pub fn entries(name: &str, components: &[Component], sets: &[ParameterSet]) -> V
     if !payloads.is_empty() {
         default.push(own);
     }
-    let mut entries = vec![(DEFAULT_VARIANT.to_string(), system_structure(name, components, &default).into_bytes())];
+    let mut entries = vec![
+        (DEFAULT_VARIANT.to_string(), system_structure(name, components, &default, false).into_bytes()),
+        (SUBSYSTEM_VARIANT.to_string(), system_structure(name, components, &default, true).into_bytes()),
+    ];
     for set in payloads {
-        entries.push((format!("{}.ssd", set.name), system_structure(name, components, &[set]).into_bytes()));
+        entries.push((format!("{}.ssd", set.name), system_structure(name, components, &[set], false).into_bytes()));
     }
     for set in sets {
         entries.push((set.file(), parameter_values(set).into_bytes()));
@@ -406,13 +495,14 @@ mod tests {
             names,
             [
                 "SystemStructure.ssd",
+                "Subsystem.ssd",
                 "heavy_transport.ssd",
                 "resources/wind_tunnel.ssv",
                 "resources/heavy_transport.ssv"
             ]
         );
         let default = String::from_utf8(written[0].1.clone()).unwrap();
-        let variant = String::from_utf8(written[1].1.clone()).unwrap();
+        let variant = String::from_utf8(written[2].1.clone()).unwrap();
         // The default binds the rig's own set first and last, the payload in between; the
         // payload's variant binds it alone, to each component.
         let bindings = |text: &str| -> Vec<String> {
@@ -433,8 +523,32 @@ mod tests {
     }
 
     #[test]
+    fn the_subsystem_variant_exposes_the_inputs_once_and_each_components_outputs() {
+        let written = entries("wind_tunnel", &components(), &sets());
+        let (default, exposed) =
+            (String::from_utf8(written[0].1.clone()).unwrap(), String::from_utf8(written[1].1.clone()).unwrap());
+        assert!(!default.contains("<ssd:Connection "), "the engines' variant has no system connections");
+        let (rigid, elastic) = (variables::table(Model::Rigid), variables::table(Model::Elastic));
+        let count = |table: &[variables::Variable], c: Causality| table.iter().filter(|v| v.causality == c).count();
+        let (inputs, outputs) = (count(&rigid, Causality::Input), count(&rigid, Causality::Output));
+        let elastic_outputs = count(&elastic, Causality::Output);
+        // Components' connectors, then the system's: inputs once, both components' outputs.
+        assert_eq!(exposed.matches("kind=\"input\"").count(), 3 * inputs);
+        assert_eq!(exposed.matches("kind=\"output\"").count(), 2 * (outputs + elastic_outputs));
+        // One connection per component connector: a system input feeds both components.
+        assert_eq!(exposed.matches("<ssd:Connection ").count(), 2 * inputs + outputs + elastic_outputs);
+        assert!(
+            exposed.contains(r#"<ssd:Connection startConnector="pitch" endElement="elastic" endConnector="pitch" />"#)
+        );
+        assert!(exposed.contains(r#"<ssd:Connection startElement="rig" startConnector="F1" endConnector="F1" />"#));
+        assert!(exposed
+            .contains(r#"<ssd:Connection startElement="elastic" startConnector="F1" endConnector="elastic_F1" />"#));
+        assert!(exposed.contains(r#"<ssd:Connector name="elastic_pose_error_pitch" kind="output""#));
+    }
+
+    #[test]
     fn connectors_are_the_inputs_and_outputs_with_units() {
-        let text = system_structure("wind_tunnel", &components()[..1], &[&sets()[0]]);
+        let text = system_structure("wind_tunnel", &components()[..1], &[&sets()[0]], false);
         let rigid = variables::table(Model::Rigid);
         let count = |c: Causality| rigid.iter().filter(|v| v.causality == c).count();
         assert_eq!(text.matches("kind=\"input\"").count(), count(Causality::Input));
