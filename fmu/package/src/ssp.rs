@@ -403,9 +403,9 @@ pub fn system_structure(name: &str, components: &[Component], sets: &[&Parameter
         description: format!("6-PSU wind-tunnel manipulator {name} with payload {}", sets[sets.len() - 1].name),
         system: System {
             name: name.to_string(),
-            connectors: exposed.then(|| Connectors { connectors: system_connectors(&component_list) }),
+            connectors: exposed.then(|| Connectors { connectors: system_connectors(component_list) }),
             elements: Elements { components },
-            connections: exposed.then(|| Connections { connections: system_connections(&component_list) }),
+            connections: exposed.then(|| Connections { connections: system_connections(component_list) }),
         },
         units: units(quantities),
         default_experiment: DefaultExperiment {
