@@ -313,10 +313,14 @@ fn write_fmu(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), PackError
 pub fn parameter_sets(rig: &Rig, payloads: &[(PathBuf, Payload)]) -> Result<Vec<ssp::ParameterSet>, PackError> {
     let mut sets = vec![ssp::ParameterSet { name: rig.name.clone(), platform: rig.platform.values() }];
     for (path, payload) in payloads {
-        if payload.name == "SystemStructure" {
+        // Each set but the rig's own is also a variant `<name>.ssd`: not the package's own two.
+        let taken = [ssp::DEFAULT_VARIANT, ssp::SUBSYSTEM_VARIANT].map(|variant| variant.trim_end_matches(".ssd"));
+        if taken.contains(&payload.name.as_str()) {
             return Err(PackError::Payloads(format!(
-                "{}: the payload name \"SystemStructure\" is the default variant's: choose another `name`",
-                path.display()
+                "{}: the payload name {:?} is that of the package's own variant {}.ssd: choose another `name`",
+                path.display(),
+                payload.name,
+                payload.name
             )));
         }
         if let Some(same) = sets.iter().position(|s| s.name == payload.name) {

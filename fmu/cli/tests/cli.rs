@@ -421,6 +421,9 @@ fn payloads_that_cannot_be_parameter_sets_stop_the_build_before_it_starts() {
         "{}",
         stderr(&output)
     );
+    let reserved = write("nested.toml", &format!("name = \"Subsystem\"\n{platform}"));
+    let output = fmu(&[&reserved]);
+    assert!(stderr(&output).contains("variant Subsystem.ssd"), "{}", stderr(&output));
     let missing = dir.path().join("missing.toml");
     let output = fmu(&[missing.to_str().unwrap()]);
     assert!(stderr(&output).contains("missing.toml") && stderr(&output).contains("cannot read"), "{}", stderr(&output));
