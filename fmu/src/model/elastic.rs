@@ -305,7 +305,7 @@ impl ElasticModel {
 
     /// What an evaluation now reads, to tell whether an earlier one still holds.
     fn evaluated_from(&self) -> EvaluatedFrom {
-        let mut from = [0.0; 2 + 24 + 12 + 12];
+        let mut from: EvaluatedFrom = [0.0; std::mem::size_of::<EvaluatedFrom>() / std::mem::size_of::<f64>()];
         let parts = [
             &[self.values[elastic::TIME], self.inputs_time][..],
             &self.values[elastic::INPUTS],
@@ -394,8 +394,8 @@ impl ElasticModel {
         self.reachable = false;
         check_inputs(&TABLE, &self.values)?;
         let command = self.command();
-        let from = self.evaluated_from();
-        let last = self.last_stage.take().filter(|last| last.from == from && last.command == command);
+        // The 50-number comparison only where there is a last stage (model exchange has none).
+        let last = self.last_stage.take().filter(|last| last.command == command && last.from == self.evaluated_from());
         let sliders = match &last {
             Some(last) => last.sliders,
             None => command.sliders()?,
