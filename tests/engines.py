@@ -11,6 +11,7 @@ engine reports as .npz:
         outputs and platform parameters
 """
 
+import os
 import sys
 
 import numpy as np
@@ -52,6 +53,8 @@ def libcosim(source, rig, out):
         times, steps, values = observer.time_series_real_samples(model, dst[name], from_step=1, sample_count=STEPS)
         result["time"] = np.array(times) * 1e-9
         result[name] = np.array(values)
+    # The instances freed here, not by the exit handlers (which main skips).
+    del observer, execution
     np.savez(out, **result)
 
 
@@ -103,6 +106,7 @@ def libcosim_ssp(package, out):
         wanted = [f"F{i}" for i in range(1, 7)] + PLATFORM
         for name, value in zip(wanted, observer.last_real_values(slaves[component], [names[n] for n in wanted])):
             result[f"{component}.{name}"] = value
+    del observer, execution
     np.savez(out, **result)
 
 
@@ -127,3 +131,11 @@ def ecos_ssp(package, out, parameter_set=None):
 if __name__ == "__main__":
     engine, *args = sys.argv[1:]
     {"libcosim": libcosim, "ecos": ecos, "libcosim-ssp": libcosim_ssp, "ecos-ssp": ecos_ssp}[engine](*args)
+    # Every instance is freed and the results are saved. The pitch source's library destructor
+    # (pythonfmu 0.7.0, finalizePythonInterpreter) reads memory that the exit handlers have
+    # freed before it (valgrind: "Invalid read ... inside a block free'd", allocated in
+    # pythonfmu::createInstance), which now and then aborts the process at exit with glibc's
+    # "corrupted double-linked list". Leave without running them.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
