@@ -456,11 +456,11 @@ impl ElasticModel {
         // Inputs without a motion (NaN, out of reach): the state holds, time goes on, and the
         // evaluation after the step says why (Warning, reachable false), as in the rigid model.
         let start = self.command();
-        let valid = check_inputs(&TABLE, &self.values).is_ok() && start.sliders().is_ok();
-        if !valid || !self.started {
+        let start_sliders = check_inputs(&TABLE, &self.values).ok().and_then(|()| start.sliders().ok());
+        let Some(start_sliders) = start_sliders.filter(|_| self.started) else {
             self.set_time(time);
             return Ok(());
-        }
+        };
         let tolerance = self.values[elastic::INTEGRATOR_TOLERANCE];
         let (q, q_dot) = self.state();
         // The state as its deviation from the command: well scaled for the error control.
@@ -478,16 +478,22 @@ impl ElasticModel {
             };
             block(0..6, deflection).max(block(6..12, deflection * 1e3))
         };
-        // The stages at the span's end evaluate everything the outputs need: the last of them
-        // is the outputs' evaluation after the step.
+        // The candidate solution's stage at the span's end evaluates everything the outputs
+        // need: the last of them is the outputs' evaluation after the step.
         let mut at_end: Option<([f64; 12], Command, SliderMotion, ElasticSolution)> = None;
-        let derivative = |tau: f64, y: &[f64; 12]| -> Result<[f64; 12], String> {
+        // The sliders of the last stage's time: two stages share the step's end, and the first
+        // stage the step's start, whose sliders are above.
+        let mut sliders_at = (0.0, start_sliders);
+        let derivative = |tau: f64, y: &[f64; 12], candidate: bool| -> Result<[f64; 12], String> {
             let command = start.ahead(tau);
-            let sliders = command.sliders()?;
+            if sliders_at.0 != tau {
+                sliders_at = (tau, command.sliders()?);
+            }
+            let sliders = sliders_at.1;
             let deviation: [f64; 6] = y[..6].try_into().expect("six");
             let rate: [f64; 6] = y[6..].try_into().expect("six");
             let (q, q_dot) = (add(&command.q, &deviation), add(&command.q_dot, &rate));
-            let q_ddot = if tau == span {
+            let q_ddot = if candidate && tau == span {
                 let solution = self.solve(&q, &q_dot, &sliders)?;
                 at_end = Some((*y, command, sliders, solution));
                 solution.q_ddot
