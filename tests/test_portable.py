@@ -74,4 +74,15 @@ def test_the_same_geometry_gives_the_same_fmus_from_another_checkout(tmp_path):
                    cwd=copy, env=environment, check=True)
     for fmu in (FMI2, FMI3):
         rebuilt = copy / "target" / "fmu" / fmu.name
-        assert rebuilt.read_bytes() == fmu.read_bytes(), f"{fmu.name} differs when built in {copy}"
+        # Compared as a bool with the differing members named: pytest's own diff of two
+        # 600 kB byte strings would take it most of an hour.
+        same = rebuilt.read_bytes() == fmu.read_bytes()
+        assert same, f"{fmu.name} differs when built in {copy}: {differing_members(fmu, rebuilt)}"
+
+
+def differing_members(a, b):
+    """The members whose bytes differ between two zip files, or that only one has."""
+    with zipfile.ZipFile(a) as za, zipfile.ZipFile(b) as zb:
+        names = sorted(set(za.namelist()) | set(zb.namelist()))
+        read = lambda z, n: z.read(n) if n in z.namelist() else None
+        return [n for n in names if read(za, n) != read(zb, n)] or "the same members, another zip layout"
