@@ -119,7 +119,12 @@ fn ratios() {
                 step / median[0]
             );
         } else {
-            println!("{name}: {:.0}x faster than real time (target at least 200x)", 1.0 / step);
+            // With the evaluate ratio, which depends less on how busy the machine is.
+            println!(
+                "{name}: {:.0}x faster than real time (target at least 200x), a step {:.1}x the generated evaluate",
+                1.0 / step,
+                step / median[0]
+            );
         }
     }
     let full = median[steppers.len() + 1];
