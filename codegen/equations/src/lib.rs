@@ -26,7 +26,7 @@ macro_rules! generated_module {
         )]
         $vis mod $module {
             use $crate::kernel::{
-                sin_cos, solve_symmetric, solve_transposed, Derivatives, ElasticDerivatives, ElasticPartials, ElasticSolution, Pair,
+                avx, sin_cos, solve_symmetric, solve_transposed, Derivatives, ElasticDerivatives, ElasticPartials, ElasticSolution, Pair,
                 PoseError, SliderMotion, Solution,
             };
             include!(concat!(env!("OUT_DIR"), "/", $file));

@@ -116,3 +116,44 @@ fn the_elastic_equations_paired_and_one_lane_agree_bit_for_bit() {
     compare_elastic(&built.rig, built.elastic, one_lane::elastic_evaluate);
     compare_elastic(&skew.rig, skew.elastic, skew_one_lane::elastic_evaluate);
 }
+
+/// The hot functions' two builds (see `generate`: the x86-64 baseline and AVX, chosen at run
+/// time) give the same bits: each rig's `evaluate` and `elastic_evaluate` on 10,000 states as
+/// above, and `slider_motion` and `elastic_acceleration` on the built rig's.
+#[test]
+fn the_avx_and_baseline_builds_agree_bit_for_bit() {
+    use common::skew_rig;
+    use psu6_equations as built_rig;
+    if !psu6_equations::kernel::avx() {
+        eprintln!("this CPU has no AVX: the generated functions run their baseline build only");
+        return;
+    }
+    let (built, skew) = (common::built(), common::skew());
+    compare(&built.rig, built_rig::evaluate, built_rig::evaluate_baseline);
+    compare(&skew.rig, skew_rig::evaluate, skew_rig::evaluate_baseline);
+    compare_elastic(&built.rig, built_rig::elastic_evaluate, built_rig::elastic_evaluate_baseline);
+    compare_elastic(&skew.rig, skew_rig::elastic_evaluate, skew_rig::elastic_evaluate_baseline);
+
+    let spring = psu6_model::elastic::Spring::of(&built.rig).map(|s| [s.stiffness, s.damping]).unwrap();
+    let platform = built.rig.platform.values();
+    let mut rng = SplitMix64::new(9);
+    let mut compared = 0;
+    for k in 0..10_000 {
+        let motion = random_motion(&built.rig, &mut rng);
+        let (q, q_dot, q_ddot): ([f64; 6], [f64; 6], [f64; 6]) = (motion.q.into(), motion.qd.into(), motion.qdd.into());
+        let motion_bits = |f: common::SliderMotionOf| {
+            f(&q, &q_dot, &q_ddot).map(|m| bits(&[m.s, m.s_dot, m.s_ddot].concat())).map_err(|e| e.to_string())
+        };
+        assert_eq!(motion_bits(built_rig::slider_motion), motion_bits(built_rig::slider_motion_baseline), "state {k}");
+        let Ok(sliders) = built_rig::slider_motion(&q, &q_dot, &q_ddot) else { continue };
+        let deflected: [f64; 6] = std::array::from_fn(|i| q[i] + 1e-4 * rng.symmetric());
+        let load: [f64; 6] = rng.vector6([300.0, 300.0, 300.0, 60.0, 60.0, 60.0]).into();
+        let acceleration = |f: common::ElasticAcceleration| {
+            f(&deflected, &q_dot, &sliders, &load, &platform, &spring).map(|a| bits(&a)).map_err(|e| e.to_string())
+        };
+        let avx = acceleration(built_rig::elastic_acceleration);
+        compared += usize::from(avx.is_ok());
+        assert_eq!(avx, acceleration(built_rig::elastic_acceleration_baseline), "state {k}");
+    }
+    assert!(compared > 9_000, "{compared} valid states");
+}

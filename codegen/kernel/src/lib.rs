@@ -17,6 +17,16 @@ pub use solve::{solve_transposed, Real};
 pub use symmetric::{solve_symmetric, SymmetricFactor};
 pub use trig::sin_cos;
 
+/// Whether this CPU and its OS run AVX: the generated hot functions then take their AVX build
+/// (the standard library caches the answer).
+#[inline]
+pub fn avx() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return std::arch::is_x86_feature_detected!("avx");
+    #[cfg(not(target_arch = "x86_64"))]
+    return false;
+}
+
 /// Why a state has no valid result; chains are 1-based.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PoseError {

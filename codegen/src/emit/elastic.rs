@@ -46,7 +46,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
     let emitter = Emitter { graph, sources: first_sources, labels, names, guards, pairing: &pairing };
 
     let first = eq.first_stage();
-    let evaluate = emitter.function(
+    let evaluate = emitter.dispatched_function(
         &FunctionSpec {
             signature: signature("elastic_evaluate", quote!(Result<ElasticSolution, PoseError>)),
             doc: " The elastic-strut model at a state: the actual pose q and its rate, the sliders' commanded motion and the load. Lagrange's M·q̈ = −R(0), then the slider forces F from the sliders' Euler–Lagrange equations with q̈. `spring` is (k, c).",
@@ -66,7 +66,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
             }
         },
     );
-    let acceleration = emitter.function(
+    let acceleration = emitter.dispatched_function(
         &FunctionSpec {
             signature: signature("elastic_acceleration", quote!(Result<[f64; 6], PoseError>)),
             doc: " The actual acceleration q̈ alone, as `elastic_evaluate` computes it (for integrators: neither the slider forces nor the tensions).",

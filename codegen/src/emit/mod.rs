@@ -86,15 +86,67 @@ impl Emitter<'_> {
     }
 
     fn function(&self, spec: &FunctionSpec, tail: impl FnOnce(&mut Body) -> TokenStream) -> TokenStream {
-        let mut body = Body::new(self.graph, &self.sources, &spec.roots, &self.names, &self.guards, self.pairing);
-        let check = self.finiteness_check(&spec.roots);
-        let tail = tail(&mut body);
-        let lets = &body.tokens;
+        let body = self.body(spec, tail);
         let signature = &spec.signature;
         let doc = spec.doc;
         quote! {
             #[doc = #doc]
+            pub #signature #body
+        }
+    }
+
+    /// A function of a co-simulation step's hot path, compiled twice: for the x86-64 baseline
+    /// and with AVX (three-operand instructions: a fifth fewer of them), chosen at run time.
+    /// The same operations in the same order, so the same bits either way; `<name>_baseline`
+    /// is public so that a test can compare them.
+    fn dispatched_function(&self, spec: &FunctionSpec, tail: impl FnOnce(&mut Body) -> TokenStream) -> TokenStream {
+        let body = self.body(spec, tail);
+        let signature: syn::Signature = syn::parse2(spec.signature.clone()).expect("a function signature");
+        let name = &signature.ident;
+        let (baseline, avx) = (format_ident!("{name}_baseline"), format_ident!("{name}_avx"));
+        let arguments: Vec<&syn::Pat> = signature
+            .inputs
+            .iter()
+            .map(|input| match input {
+                syn::FnArg::Typed(typed) => &*typed.pat,
+                syn::FnArg::Receiver(_) => unreachable!("generated functions take no self"),
+            })
+            .collect();
+        let (inputs, output) = (&signature.inputs, &signature.output);
+        let (baseline_signature, avx_signature) =
+            (quote!(fn #baseline(#inputs) #output), quote!(fn #avx(#inputs) #output));
+        let doc = spec.doc;
+        quote! {
+            #[doc = #doc]
             pub #signature {
+                #[cfg(target_arch = "x86_64")]
+                if avx() {
+                    // SAFETY: the CPU has AVX.
+                    return unsafe { #avx(#(#arguments),*) };
+                }
+                #baseline(#(#arguments),*)
+            }
+
+            #[doc(hidden)]
+            #[inline(always)]
+            pub #baseline_signature #body
+
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx")]
+            unsafe #avx_signature {
+                #baseline(#(#arguments),*)
+            }
+        }
+    }
+
+    /// The body of `spec`: its inputs' check, its `let`s, then `tail`.
+    fn body(&self, spec: &FunctionSpec, tail: impl FnOnce(&mut Body) -> TokenStream) -> TokenStream {
+        let mut body = Body::new(self.graph, &self.sources, &spec.roots, &self.names, &self.guards, self.pairing);
+        let check = self.finiteness_check(&spec.roots);
+        let tail = tail(&mut body);
+        let lets = &body.tokens;
+        quote! {
+            {
                 #check
                 #lets
                 #tail
@@ -190,7 +242,7 @@ pub fn emit(
         },
     );
     let motion_roots: Vec<Expr> = s.iter().chain(&s_dot).chain(&s_ddot).copied().collect();
-    let motion = emitter.function(
+    let motion = emitter.dispatched_function(
         &FunctionSpec {
             signature: quote!(fn slider_motion(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6]) -> Result<SliderMotion, PoseError>),
             doc: " Slider positions, velocities and accelerations.",
@@ -204,7 +256,7 @@ pub fn emit(
     let mut all_roots = motion_roots;
     all_roots.extend(&jacobian);
     all_roots.extend(eq.generalized_force);
-    let evaluate = emitter.function(
+    let evaluate = emitter.dispatched_function(
         &FunctionSpec {
             signature: rigid_signature("evaluate", quote!(Result<Solution, PoseError>)),
             doc: " Slider motion, the Jacobian and the slider driving forces F from the Lagrange equations: Jᵀ·F = d/dt(∂L/∂q̇) − ∂L/∂q − Q_load. `load` is (Fx, Fy, Fz, Mx, My, Mz) at O0 in platform axes; `platform` the inertial values in `PlatformInertia::values` order.",

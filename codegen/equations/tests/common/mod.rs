@@ -22,6 +22,18 @@ pub type ElasticEvaluate = fn(
     &[f64; 2],
 ) -> Result<ElasticSolution, PoseError>;
 
+/// The generated `slider_motion`.
+pub type SliderMotionOf = fn(&[f64; 6], &[f64; 6], &[f64; 6]) -> Result<psu6_equations::SliderMotion, PoseError>;
+/// The generated `elastic_acceleration`.
+pub type ElasticAcceleration = fn(
+    &[f64; 6],
+    &[f64; 6],
+    &psu6_equations::SliderMotion,
+    &[f64; 6],
+    &[f64; 10],
+    &[f64; 2],
+) -> Result<[f64; 6], PoseError>;
+
 /// A rig and its generated code.
 pub struct Generated {
     pub rig: Rig,
