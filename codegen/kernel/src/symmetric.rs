@@ -1,14 +1,14 @@
 //! M·x = b for the elastic model's 6×6 symmetric positive definite mass matrix, by LDLᵀ.
 
 /// Solves M·x = b, M given by its upper triangle (`m[j][k]` for j ≤ k; the rest is not read).
-/// None unless M is positive definite with every pivot above 1e-12 of the largest diagonal
-/// entry, or if anything is not finite. LDLᵀ needs no square roots and, M being positive
-/// definite, no pivoting: the loops have constant bounds and unroll.
+/// None unless M is finite and positive definite with every pivot above 1e-12 of the largest
+/// diagonal entry. A b too large for x gives an x that is not finite, for the caller to report
+/// as the overflow it is (not as a singular M). LDLᵀ needs no square roots and, M being
+/// positive definite, no pivoting: the loops have constant bounds and unroll.
 #[inline(always)]
 pub fn solve_symmetric(m: &[[f64; 6]; 6], b: &[f64; 6]) -> Option<[f64; 6]> {
     let factor = SymmetricFactor::new(m);
-    let x = factor.solve(b);
-    (factor.is_positive_definite(m) && x.iter().all(|v| v.is_finite())).then_some(x)
+    factor.is_positive_definite(m).then(|| factor.solve(b))
 }
 
 /// M = L·D·Lᵀ of a symmetric 6×6 M, for solves with many right-hand sides.
@@ -113,5 +113,17 @@ mod tests {
         assert_eq!(solve_symmetric(&nan, &[1.0; 6]), None);
         let zero = [[0.0; 6]; 6];
         assert_eq!(solve_symmetric(&zero, &[1.0; 6]), None);
+        let mut infinite = spd();
+        infinite[2][2] = f64::INFINITY;
+        assert_eq!(solve_symmetric(&infinite, &[1.0; 6]), None);
+    }
+
+    #[test]
+    fn a_right_hand_side_too_large_overflows_the_solution_not_the_matrix() {
+        // M's eigenvalues lie in [1e-3, 0.15] (AᵀA + I, trace at most 150, scaled): some
+        // component of x is at least |b|/(0.15·√6), beyond the largest double.
+        let small = spd().map(|row| row.map(|v| 1e-3 * v));
+        let x = solve_symmetric(&small, &[1.7e308; 6]).expect("M is fine");
+        assert!(x.iter().any(|v| !v.is_finite()), "{x:?}");
     }
 }

@@ -414,7 +414,9 @@ impl ElasticModel {
         let pose_error = sub(&q, &command.q);
         let outputs: [&[f64]; 5] = [&sliders.s, &solution.forces, &pose_error, &solution.tensions, &solution.q_ddot];
         let groups: [(Key, &[f64]); 5] = std::array::from_fn(|i| (OUTPUTS[i], outputs[i]));
-        if let Some((name, _)) = TABLE.first_non_finite(&groups) {
+        // Named only when there is one to name (the search costs more than the check).
+        if !groups.iter().all(|(_, group)| psu6_model::signals::all_finite(group)) {
+            let name = TABLE.first_non_finite(&groups).map_or_else(String::new, |(name, _)| name);
             return Err(format!("output {name} overflowed: the inputs or the state are too large"));
         }
         for (key, group) in groups {
@@ -502,6 +504,9 @@ impl ElasticModel {
                 psu6_equations::elastic_acceleration(&q, &q_dot, &sliders, &load, &platform, &spring)
                     .map_err(|e| format!("the elastic model: {}", describe(&e)))?
             };
+            if !psu6_model::signals::all_finite(&q_ddot) {
+                return Err("the elastic model's acceleration overflowed: the inputs or the state are too large".into());
+            }
             let mut dy = [0.0; 12];
             dy[..6].copy_from_slice(&rate);
             dy[6..].copy_from_slice(&sub(&q_ddot, &command.q_ddot));
@@ -722,6 +727,22 @@ mod tests {
             *v = model.get_real(vr).unwrap();
         }
         out
+    }
+
+    /// A finite load too large for the outputs: an error naming the output, not a valid state.
+    #[test]
+    fn finite_inputs_that_overflow_the_outputs_are_named() {
+        if psu6_equations::SPRING_DEFAULT.is_none() {
+            return;
+        }
+        let mut model = ElasticModel::default();
+        model.initialize().unwrap();
+        model.update().unwrap();
+        let load: Vec<u32> = TABLE.range(Key::Load).map(|vr| vr as u32).collect();
+        model.set_reals(&load, &[1.7e308; 6], Settable::Inputs).unwrap();
+        let error = model.update().unwrap_err();
+        assert!(error.starts_with("output F") && error.contains("overflowed"), "{error}");
+        assert!(!model.reachable);
     }
 
     /// Against central differences of the model's own values, states and inputs moved one at
