@@ -85,6 +85,11 @@ impl Default for ElasticModel {
     }
 }
 
+/// What an error of the generated elastic equations tells the user.
+fn model_error(error: psu6_equations::PoseError) -> String {
+    format!("the elastic model: {}", describe(&error))
+}
+
 /// The commanded motion at a time: pose, rate, acceleration.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Command {
@@ -322,8 +327,7 @@ impl ElasticModel {
 
     fn solve(&self, q: &[f64; 6], q_dot: &[f64; 6], sliders: &SliderMotion) -> Result<ElasticSolution, String> {
         let (load, platform, spring) = self.parameters();
-        psu6_equations::elastic_evaluate(q, q_dot, sliders, &load, &platform, &spring)
-            .map_err(|e| format!("the elastic model: {}", describe(&e)))
+        psu6_equations::elastic_evaluate(q, q_dot, sliders, &load, &platform, &spring).map_err(model_error)
     }
 
     /// The rig's weight with the platform of the parameters (N).
@@ -363,8 +367,7 @@ impl ElasticModel {
                 };
             }
             best = size;
-            let gradients = psu6_equations::strut_length_gradients(&q, &sliders)
-                .map_err(|e| format!("the elastic model: {}", describe(&e)))?;
+            let gradients = psu6_equations::strut_length_gradients(&q, &sliders).map_err(model_error)?;
             let g = Matrix6::from_fn(|i, j| gradients[i][j]);
             let step = (stiffness * g.transpose() * g).lu().solve(&residual).ok_or_else(|| {
                 "no elastic equilibrium: the struts' stiffness matrix is singular at this pose".to_string()
@@ -486,23 +489,25 @@ impl ElasticModel {
         // The sliders of the last stage's time: two stages share the step's end, and the first
         // stage the step's start, whose sliders are above.
         let mut sliders_at = (0.0, start_sliders);
+        let (load, platform, spring) = self.parameters();
         let derivative = |tau: f64, y: &[f64; 12], candidate: bool| -> Result<[f64; 12], String> {
             let command = start.ahead(tau);
             if sliders_at.0 != tau {
                 sliders_at = (tau, command.sliders()?);
             }
-            let sliders = sliders_at.1;
+            let sliders = &sliders_at.1;
             let deviation: [f64; 6] = y[..6].try_into().expect("six");
             let rate: [f64; 6] = y[6..].try_into().expect("six");
             let (q, q_dot) = (add(&command.q, &deviation), add(&command.q_dot, &rate));
             let q_ddot = if candidate && tau == span {
-                let solution = self.solve(&q, &q_dot, &sliders)?;
-                at_end = Some((*y, command, sliders, solution));
+                // What `solve` gives, the parameters read once for the whole step.
+                let solution = psu6_equations::elastic_evaluate(&q, &q_dot, sliders, &load, &platform, &spring)
+                    .map_err(model_error)?;
+                at_end = Some((*y, command, *sliders, solution));
                 solution.q_ddot
             } else {
-                let (load, platform, spring) = self.parameters();
-                psu6_equations::elastic_acceleration(&q, &q_dot, &sliders, &load, &platform, &spring)
-                    .map_err(|e| format!("the elastic model: {}", describe(&e)))?
+                psu6_equations::elastic_acceleration(&q, &q_dot, sliders, &load, &platform, &spring)
+                    .map_err(model_error)?
             };
             if !psu6_model::signals::all_finite(&q_ddot) {
                 return Err("the elastic model's acceleration overflowed: the inputs or the state are too large".into());
@@ -603,7 +608,7 @@ impl ElasticModel {
             let (q, q_dot) = self.state();
             let (load, platform, spring) = self.parameters();
             let elastic = psu6_equations::elastic_derivatives(&q, &q_dot, &sliders, &load, &platform, &spring)
-                .map_err(|e| format!("the elastic model: {}", describe(&e)))?;
+                .map_err(model_error)?;
             // The sliders' motion as the rigid inverse kinematics of the commanded motion.
             let rigid =
                 psu6_equations::evaluate_derivatives(&command.q, &command.q_dot, &command.q_ddot, &load, &platform)
