@@ -12,27 +12,15 @@ psu6_equations::generated_module!(pub skew_rig, "skew_rig.rs");
 /// The generated `evaluate` of a rig (every rig's has this signature).
 pub type Evaluate = fn(&[f64; 6], &[f64; 6], &[f64; 6], &[f64; 6], &[f64; 10]) -> Result<Solution, PoseError>;
 pub type Positions = fn(&[f64; 6]) -> Result<[f64; 6], PoseError>;
+/// A generated elastic function of the state (they all take these arguments).
+pub type ElasticFunction<T> =
+    fn(&[f64; 6], &[f64; 6], &psu6_equations::SliderMotion, &[f64; 6], &[f64; 10], &[f64; 2]) -> Result<T, PoseError>;
 /// The generated `elastic_evaluate`.
-pub type ElasticEvaluate = fn(
-    &[f64; 6],
-    &[f64; 6],
-    &psu6_equations::SliderMotion,
-    &[f64; 6],
-    &[f64; 10],
-    &[f64; 2],
-) -> Result<ElasticSolution, PoseError>;
-
+pub type ElasticEvaluate = ElasticFunction<ElasticSolution>;
 /// The generated `slider_motion`.
 pub type SliderMotionOf = fn(&[f64; 6], &[f64; 6], &[f64; 6]) -> Result<psu6_equations::SliderMotion, PoseError>;
 /// The generated `elastic_acceleration`.
-pub type ElasticAcceleration = fn(
-    &[f64; 6],
-    &[f64; 6],
-    &psu6_equations::SliderMotion,
-    &[f64; 6],
-    &[f64; 10],
-    &[f64; 2],
-) -> Result<[f64; 6], PoseError>;
+pub type ElasticAcceleration = ElasticFunction<[f64; 6]>;
 
 /// A rig and its generated code.
 pub struct Generated {
