@@ -404,12 +404,18 @@ impl Table {
     }
 
     /// The name and value of the first non-finite value of `groups` (each a group's values in
-    /// member order), for messages about overflowing results.
+    /// member order), for messages about overflowing results. Inlined, so that the usual case,
+    /// everything finite, costs the check alone in a co-simulation step: no call, no search.
+    #[inline]
     pub fn first_non_finite(&self, groups: &[(Key, &[f64])]) -> Option<(String, f64)> {
-        // The usual case, everything finite, costs no search.
         if groups.iter().all(|(_, values)| all_finite(values)) {
             return None;
         }
+        self.name_first_non_finite(groups)
+    }
+
+    #[cold]
+    fn name_first_non_finite(&self, groups: &[(Key, &[f64])]) -> Option<(String, f64)> {
         groups.iter().find_map(|&(key, values)| {
             let k = values.iter().position(|v| !v.is_finite())?;
             Some((self.name(self.range(key).start + k).expect("a member of the group"), values[k]))

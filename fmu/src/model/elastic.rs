@@ -417,9 +417,7 @@ impl ElasticModel {
         let pose_error = sub(&q, &command.q);
         let outputs: [&[f64]; 5] = [&sliders.s, &solution.forces, &pose_error, &solution.tensions, &solution.q_ddot];
         let groups: [(Key, &[f64]); 5] = std::array::from_fn(|i| (OUTPUTS[i], outputs[i]));
-        // Named only when there is one to name (the search costs more than the check).
-        if !groups.iter().all(|(_, group)| psu6_model::signals::all_finite(group)) {
-            let name = TABLE.first_non_finite(&groups).map_or_else(String::new, |(name, _)| name);
+        if let Some((name, _)) = TABLE.first_non_finite(&groups) {
             return Err(format!("output {name} overflowed: the inputs or the state are too large"));
         }
         for (key, group) in groups {
@@ -500,9 +498,7 @@ impl ElasticModel {
             let rate: [f64; 6] = y[6..].try_into().expect("six");
             let (q, q_dot) = (add(&command.q, &deviation), add(&command.q_dot, &rate));
             let q_ddot = if candidate && tau == span {
-                // What `solve` gives, the parameters read once for the whole step.
-                let solution = psu6_equations::elastic_evaluate(&q, &q_dot, sliders, &load, &platform, &spring)
-                    .map_err(model_error)?;
+                let solution = self.solve(&q, &q_dot, sliders)?;
                 at_end = Some((*y, command, *sliders, solution));
                 solution.q_ddot
             } else {

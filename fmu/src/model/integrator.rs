@@ -123,8 +123,8 @@ pub const MAX_STEPS: usize = 100_000;
 /// Integrates `y` from `t0` to `t1` with the derivative `f(t, y, candidate)`, each step
 /// accepted when `error_norm(estimate, y_old, y_new) ≤ 1`. `candidate` is true at the stage
 /// whose state is the step's solution (the first stage of the next step): a caller that needs
-/// more than the derivative at the solution computes it there only. `h` is the first step tried and, on return, the
-/// step to try next. Returns the number of steps taken.
+/// more than the derivative at the solution computes it there only. `h` is the first step
+/// tried and, on return, the step to try next. Returns the number of steps taken.
 pub fn integrate<const N: usize, E>(
     mut f: impl FnMut(f64, &[f64; N], bool) -> Result<[f64; N], E>,
     (t0, t1): (f64, f64),

@@ -214,9 +214,8 @@ impl RigidModel {
         }
         let outputs = [s, s_dot, s_ddot, forces];
         // Finite inputs can still overflow (rates of 1e200, say): never report that as valid.
-        if !outputs.iter().all(|group| psu6_model::signals::all_finite(&group[..])) {
-            let groups: [(Key, &[f64]); 4] = std::array::from_fn(|i| (OUTPUTS[i], &outputs[i][..]));
-            let name = TABLE.first_non_finite(&groups).map_or_else(String::new, |(name, _)| name);
+        let groups: [(Key, &[f64]); 4] = std::array::from_fn(|i| (OUTPUTS[i], &outputs[i][..]));
+        if let Some((name, _)) = TABLE.first_non_finite(&groups) {
             return Err(format!("output {name} overflowed: the inputs are too large"));
         }
         for (key, group) in OUTPUTS.iter().zip(outputs) {
