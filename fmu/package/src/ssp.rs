@@ -370,9 +370,8 @@ fn system_connections(components: &[Component]) -> Vec<Connection> {
 /// A variant of the system `name` of `components` that binds `sets`, in order, to each of them;
 /// `exposed`: with the system's own connectors (see [`SUBSYSTEM_VARIANT`]).
 pub fn system_structure(name: &str, components: &[Component], sets: &[&ParameterSet], exposed: bool) -> String {
-    let component_list = components;
     let mut quantities = Vec::new();
-    let components = components
+    let elements = components
         .iter()
         .map(|c| {
             let (connectors, used): (Vec<Connector>, Vec<Quantity>) = connectors(c.model).into_iter().unzip();
@@ -403,9 +402,9 @@ pub fn system_structure(name: &str, components: &[Component], sets: &[&Parameter
         description: format!("6-PSU wind-tunnel manipulator {name} with payload {}", sets[sets.len() - 1].name),
         system: System {
             name: name.to_string(),
-            connectors: exposed.then(|| Connectors { connectors: system_connectors(component_list) }),
-            elements: Elements { components },
-            connections: exposed.then(|| Connections { connections: system_connections(component_list) }),
+            connectors: exposed.then(|| Connectors { connectors: system_connectors(components) }),
+            elements: Elements { components: elements },
+            connections: exposed.then(|| Connections { connections: system_connections(components) }),
         },
         units: units(quantities),
         default_experiment: DefaultExperiment {
