@@ -40,8 +40,8 @@ fn the_certified_condition_number_is_the_svds_on_both_rigs() {
             "{name}: worst {worst:.2e} of the allowance, largest κ {largest:.3e}, uncertified {uncertified}, bound ≥ {tightest:.2}κ"
         );
         assert!(worst <= 1.0, "{name}: {worst:e}");
-        // The bound never falls below 1.93κ, and the default rig needs no SVD fallback.
+        // The bound never falls below 1.93κ, and neither rig needs the SVD fallback.
         assert!(tightest >= 1.93, "{name}: {tightest}");
-        assert!(uncertified <= if name == "built" { 0 } else { 100 }, "{name}: {uncertified}");
+        assert_eq!(uncertified, 0, "{name}");
     }
 }

@@ -1,13 +1,16 @@
 //! The 2-norm condition number σ_max/σ_min of the 6×6 Jacobian without a general SVD.
 //!
-//! κ² = λ_max(JᵀJ)·λ_max(J⁻¹J⁻ᵀ), and the largest eigenvalue of a symmetric positive definite
-//! matrix A is found by powers of A (A⁴ by two squarings, then products of it with a vector)
-//! and a Rayleigh quotient ρ ≤ λ_max. An LDLᵀ factorisation of ρ·(1 + δ)·I − A that has only positive
-//! pivots proves λ_max < ρ·(1 + δ); without that proof (the top eigenvalues too close for the
-//! powers to separate) the caller falls back to an SVD. δ is [`CERTIFIED`], and for J⁻¹J⁻ᵀ also
-//! the accuracy J⁻¹ is computed to (16ε·κ, which splits eigenvalues that are equal in exact
-//! arithmetic). Working on J⁻¹ keeps the accuracy of σ_min that of J's own rounding (ε·κ), not
-//! that of JᵀJ (ε·κ²).
+//! κ² = λ_max(JᵀJ)·λ_max(J⁻¹J⁻ᵀ). Working on J⁻¹ keeps the accuracy of σ_min that of J's own
+//! rounding (ε·κ), not that of JᵀJ (ε·κ²). [`condition_number`] reduces each matrix to a
+//! tridiagonal one by Householder reflections (backward stable: its eigenvalues are those of a
+//! matrix within a few ε of the original), finds the largest eigenvalue by Laguerre's method
+//! from above (monotone and cubic for a polynomial with real roots), and proves it to
+//! [`CERTIFIED`] by two Sturm counts. [`condition_number_with_vectors`] also needs the singular
+//! vectors and uses powers of each matrix (A⁴ by two squarings, then products with a vector)
+//! with a Rayleigh quotient ρ ≤ λ_max, proven by an LDLᵀ factorisation of ρ·(1 + δ)·I − A with
+//! positive pivots. Without a proof the caller falls back to an SVD.
+
+use crate::solve::inverse_transposed;
 
 type Matrix = [[f64; 6]; 6];
 
@@ -18,10 +21,18 @@ pub const CERTIFIED: f64 = 1e-13;
 /// eigenvalues as close as λ₂/λ₁ ≈ 0.85.
 const PRODUCTS: usize = 24;
 
-/// σ_max/σ_min of `j` to [`CERTIFIED`] + 16ε·κ relative; None when a certificate fails or J is
-/// singular or not finite: use a general SVD then.
+/// Laguerre steps before giving up: a simple top eigenvalue takes a handful, a double one
+/// gains a factor of about 3.5 a step.
+const LAGUERRE_STEPS: usize = 40;
+
+/// σ_max/σ_min of `j` to [`CERTIFIED`] + 16ε·κ relative (the second term J⁻¹'s own
+/// rounding); None when a certificate fails or J is singular (numerically: 16ε·κ ≥ 1) or not
+/// finite: use a general SVD then.
 pub fn condition_number(j: &Matrix) -> Option<f64> {
-    certified(j, 0).map(|(condition, _, _)| condition)
+    let inverse_transposed = inverse_transposed(j)?;
+    // λ_max of JᵀJ and of J⁻¹J⁻ᵀ side by side: their latencies overlap.
+    let [largest, inverse_largest] = largest_eigenvalues([gram(j), gram(&inverse_transposed)])?;
+    Some((largest * inverse_largest).sqrt()).filter(|c| 16.0 * f64::EPSILON * c < 1.0)
 }
 
 /// [`condition_number`] with the unit right singular vectors v of σ_max and σ_min, for the
@@ -30,10 +41,6 @@ pub fn condition_number(j: &Matrix) -> Option<f64> {
 /// eigenvalue is proven to 1e-13, its vector (whose error enters the derivative to first
 /// order) to about 1e-11.
 pub fn condition_number_with_vectors(j: &Matrix) -> Option<(f64, [f64; 6], [f64; 6])> {
-    certified(j, 4)
-}
-
-fn certified(j: &Matrix, refinements: usize) -> Option<(f64, [f64; 6], [f64; 6])> {
     let inverse_transposed = inverse_transposed(j)?;
     // Both iterations advance side by side: their latencies overlap.
     let mut largest = PowerIteration::new(gram(j));
@@ -43,7 +50,7 @@ fn certified(j: &Matrix, refinements: usize) -> Option<(f64, [f64; 6], [f64; 6])
             largest.advance(CERTIFIED);
         }
         if smallest_inverse.proven.is_none() {
-            // J⁻¹ is accurate to about 16ε·κ, which may split eigenvalues of J⁻¹J⁻ᵀ that are equal.
+            // J⁻¹ is accurate to about 16ε·κ, which may split eigenvalues that are equal.
             let condition = (largest.estimate * smallest_inverse.estimate).sqrt();
             smallest_inverse.advance(CERTIFIED + 16.0 * f64::EPSILON * condition);
         }
@@ -52,7 +59,7 @@ fn certified(j: &Matrix, refinements: usize) -> Option<(f64, [f64; 6], [f64; 6])
             if !condition.is_finite() {
                 return None;
             }
-            for _ in 0..refinements {
+            for _ in 0..4 {
                 largest.refine();
                 smallest_inverse.refine();
             }
@@ -60,6 +67,184 @@ fn certified(j: &Matrix, refinements: usize) -> Option<(f64, [f64; 6], [f64; 6])
         }
     }
     None
+}
+
+/// λ_max of each symmetric positive semidefinite matrix, proven to [`CERTIFIED`]; None
+/// without a proof or for a non-finite matrix.
+#[inline(always)]
+fn largest_eigenvalues(matrices: [Matrix; 2]) -> Option<[f64; 2]> {
+    let trace = matrices.map(|a| (0..6).fold(0.0, |sum, i| sum + a[i][i]));
+    if !trace.iter().all(|t| *t > 0.0 && t.is_finite()) {
+        return None;
+    }
+    // Scaled so that λ_max lies in [1/6, 1]: nothing in the recurrences overflows.
+    let mut lanes = [[[0.0; 2]; 6]; 6];
+    for (l, (a, trace)) in matrices.iter().zip(trace).enumerate() {
+        let scale = 1.0 / trace;
+        for r in 0..6 {
+            for c in 0..6 {
+                lanes[r][c][l] = a[r][c] * scale;
+            }
+        }
+    }
+    let tridiagonal = tridiagonal(lanes);
+    // Laguerre converges cubically: after a step of 1e-5 the estimate is good to about 1e-15
+    // and usually proven; if not, the steps go on until they stop shrinking.
+    let mut estimate = samuelson_bound(&tridiagonal);
+    for until in [1e-5, 2.0 * f64::EPSILON] {
+        estimate = laguerre_from_above(&tridiagonal, estimate, until);
+        let proven = (0..2).all(|l| {
+            let diagonal = tridiagonal.diagonal.map(|d| d[l]);
+            let squares = tridiagonal.squares.map(|b| b[l]);
+            let x = estimate[l];
+            all_below(&diagonal, &squares, x * (1.0 + CERTIFIED))
+                && !all_below(&diagonal, &squares, x * (1.0 - CERTIFIED))
+        });
+        if proven {
+            return Some([estimate[0] * trace[0], estimate[1] * trace[1]]);
+        }
+    }
+    None
+}
+
+/// Symmetric tridiagonal matrices in two lanes: the diagonal and the off-diagonal's squares.
+struct Tridiagonal {
+    diagonal: [[f64; 2]; 6],
+    squares: [[f64; 2]; 5],
+}
+
+/// Q·A·Qᵀ, tridiagonal, of each lane's symmetric matrix by Householder reflections; one call
+/// per column with the column as a constant, so that the loops unroll into straight-line code.
+#[inline(always)]
+fn tridiagonal(mut a: [[[f64; 2]; 6]; 6]) -> Tridiagonal {
+    let mut t = Tridiagonal { diagonal: [[0.0; 2]; 6], squares: [[0.0; 2]; 5] };
+    reflect::<0>(&mut a, &mut t);
+    reflect::<1>(&mut a, &mut t);
+    reflect::<2>(&mut a, &mut t);
+    reflect::<3>(&mut a, &mut t);
+    t.diagonal[4] = a[4][4];
+    t.diagonal[5] = a[5][5];
+    t.squares[4] = [a[5][4][0] * a[5][4][0], a[5][4][1] * a[5][4][1]];
+    t
+}
+
+/// The reflection H = I − β·v·vᵀ that maps column `K` below the diagonal (x) onto its first
+/// element, applied as A ← H·A·H = A − v·wᵀ − w·vᵀ, w = p − (β/2)(vᵀp)·v, p = β·A·v, to the
+/// trailing block's lower triangle (the rest is not read again). With v = x − α·e, A·v and vᵀA·v
+/// come from A·x and xᵀA·x, which need not wait for ‖x‖: the dependency chain is half as long.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // rows and columns by index
+fn reflect<const K: usize>(a: &mut [[[f64; 2]; 6]; 6], t: &mut Tridiagonal) {
+    let first = K + 1;
+    for l in 0..2 {
+        // The trailing block, symmetric from its lower triangle.
+        let block = |r: usize, c: usize| a[r.max(c)][r.min(c)][l];
+        let mut x = [0.0; 6];
+        for r in first..6 {
+            x[r] = a[r][K][l];
+        }
+        let norm_squared = tree_sum(core::array::from_fn(|r| x[r] * x[r]));
+        let ax: [f64; 6] =
+            core::array::from_fn(
+                |r| if r < first { 0.0 } else { tree_sum(core::array::from_fn(|c| block(r, c) * x[c])) },
+            );
+        let xax = tree_sum(core::array::from_fn(|r| x[r] * ax[r]));
+        let norm = f64::sqrt(norm_squared);
+        // v = x + sign(x₀)·‖x‖·e, so |v|² = 2‖x‖(‖x‖ + |x₀|): no cancellation.
+        let alpha = -norm.copysign(x[first]);
+        let beta = if norm > 0.0 { 1.0 / (norm * (norm + x[first].abs())) } else { 0.0 };
+        t.diagonal[K][l] = a[K][K][l];
+        t.squares[K][l] = norm_squared;
+        let mut v = x;
+        v[first] -= alpha;
+        // vᵀA·v = xᵀA·x − 2α·(A·x)ₑ + α²·Aₑₑ.
+        let vav = xax - alpha * (2.0 * ax[first] - alpha * block(first, first));
+        let half = 0.5 * beta * beta * vav;
+        let mut w = [0.0; 6];
+        for r in first..6 {
+            // p = β·(A·x − α·A·e).
+            let p = beta * (ax[r] - alpha * block(r, first));
+            w[r] = p - half * v[r];
+        }
+        for r in first..6 {
+            for c in first..=r {
+                a[r][c][l] -= v[r] * w[c] + w[r] * v[c];
+            }
+        }
+    }
+}
+
+/// Σ values as a balanced tree: three additions deep instead of five.
+#[inline(always)]
+fn tree_sum(v: [f64; 6]) -> f64 {
+    ((v[0] + v[1]) + (v[2] + v[3])) + (v[4] + v[5])
+}
+
+/// Laguerre's step from infinity, Samuelson's bound: λ_max ≤ S₁/6 + √(5/6·(S₂ − S₁²/6)) with
+/// S₁ = tr T, S₂ = tr T² (exact for one dominant or six equal eigenvalues), nudged up: at an
+/// eigenvalue the minors vanish.
+#[inline(always)]
+fn samuelson_bound(t: &Tridiagonal) -> [f64; 2] {
+    core::array::from_fn(|l| {
+        let s1 = tree_sum(t.diagonal.map(|d| d[l]));
+        let s2 = tree_sum(t.diagonal.map(|d| d[l] * d[l])) + 2.0 * t.squares.iter().fold(0.0, |sum, b| sum + b[l]);
+        (s1 / 6.0 + (5.0 / 6.0 * (s2 - s1 * s1 / 6.0)).max(0.0).sqrt()) * (1.0 + 1e-9)
+    })
+}
+
+/// The largest eigenvalue of each lane's tridiagonal matrix by Laguerre's method from `x`
+/// above it (each step stays above, and converges cubically) until a step is at most `until`
+/// of x, on the three-term recurrence of the leading minors: no division in the loop over rows.
+#[inline(always)]
+fn laguerre_from_above(t: &Tridiagonal, mut x: [f64; 2], until: f64) -> [f64; 2] {
+    let mut converged = [false; 2];
+    for _ in 0..LAGUERRE_STEPS {
+        // p = det(T − x·I) by pᵢ = (dᵢ − x)·pᵢ₋₁ − eᵢ₋₁²·pᵢ₋₂, with p′ and p″;
+        // g = p′/p = Σ 1/(x − λ), h = g² − p″/p = Σ 1/(x − λ)².
+        let shifted = |i: usize| [t.diagonal[i][0] - x[0], t.diagonal[i][1] - x[1]];
+        let (mut p, mut p_before) = (shifted(0), [1.0; 2]);
+        let (mut d1, mut d1_before) = ([-1.0; 2], [0.0; 2]);
+        let (mut d2, mut d2_before) = ([0.0; 2], [0.0; 2]);
+        for i in 1..6 {
+            let s = shifted(i);
+            let b = t.squares[i - 1];
+            for l in 0..2 {
+                let next = s[l] * p[l] - b[l] * p_before[l];
+                let next1 = s[l] * d1[l] - p[l] - b[l] * d1_before[l];
+                let next2 = s[l] * d2[l] - 2.0 * d1[l] - b[l] * d2_before[l];
+                (p_before[l], d1_before[l], d2_before[l]) = (p[l], d1[l], d2[l]);
+                (p[l], d1[l], d2[l]) = (next, next1, next2);
+            }
+        }
+        for l in 0..2 {
+            let inverse = 1.0 / p[l];
+            let g = d1[l] * inverse;
+            let h = g * g - d2[l] * inverse;
+            let step = 6.0 / (g + (5.0 * (6.0 * h - g * g)).max(0.0).sqrt());
+            // A NaN or zero step: x is an eigenvalue.
+            if !converged[l] && step > 0.0 {
+                x[l] -= step;
+            }
+            converged[l] |= step.is_nan() || step <= until * x[l];
+        }
+        if converged == [true; 2] {
+            break;
+        }
+    }
+    x
+}
+
+/// Whether every eigenvalue of the tridiagonal matrix (`diagonal`, off-diagonal `squares`) is
+/// below `bound`: every pivot of T − bound·I is negative (Sylvester's law of inertia).
+#[inline(always)]
+fn all_below(diagonal: &[f64; 6], squares: &[f64; 5], bound: f64) -> bool {
+    let mut d = diagonal[0] - bound;
+    let mut negative = d < 0.0;
+    for i in 1..6 {
+        d = diagonal[i] - bound - squares[i - 1] / d;
+        negative &= d < 0.0;
+    }
+    negative
 }
 
 /// An upper bound on σ_max/σ_min from J and |det J| (the forces' solve has it), at least 1.93
@@ -76,40 +261,6 @@ pub fn condition_bound(j: &Matrix, determinant: f64) -> f64 {
     } else {
         f64::INFINITY
     }
-}
-
-/// X = J⁻ᵀ by Gauss–Jordan elimination in place with partial pivoting (the row swaps undone on
-/// the columns at the end); None if J is singular or not finite.
-#[allow(clippy::needless_range_loop)] // rows by index
-fn inverse_transposed(j: &Matrix) -> Option<Matrix> {
-    let mut a: Matrix = core::array::from_fn(|r| core::array::from_fn(|c| j[c][r]));
-    let mut swaps = [0; 6];
-    for k in 0..6 {
-        let pivot_row = (k + 1..6).fold(k, |best, r| if a[r][k].abs() > a[best][k].abs() { r } else { best });
-        a.swap(k, pivot_row);
-        swaps[k] = pivot_row;
-        let inverse = 1.0 / a[k][k];
-        a[k][k] = 1.0;
-        let pivot = a[k].map(|v| v * inverse);
-        a[k] = pivot;
-        for r in 0..6 {
-            if r != k {
-                let factor = a[r][k];
-                a[r][k] = 0.0;
-                for c in 0..6 {
-                    a[r][c] -= factor * pivot[c];
-                }
-            }
-        }
-    }
-    for k in (0..6).rev() {
-        if swaps[k] != k {
-            for row in a.iter_mut() {
-                row.swap(k, swaps[k]);
-            }
-        }
-    }
-    a.as_flattened().iter().all(|v| v.is_finite()).then_some(a)
 }
 
 /// MᵀM: for a symmetric M, M².
@@ -270,10 +421,27 @@ mod tests {
     }
 
     #[test]
+    fn proves_repeated_and_clustered_extreme_singular_values() {
+        // Laguerre converges only linearly to a double eigenvalue: the second round proves it.
+        for sigma in [
+            [3.0, 3.0, 1.0, 1.0, 0.5, 0.5],
+            [2.0, 2.0, 2.0, 1e-2, 1e-2, 1e-2],
+            [5.0, 5.0 - 1e-9, 1.0, 0.7, 0.2, 0.2 + 1e-9],
+        ] {
+            for angle in [0.2, 0.9] {
+                let j = with_singular_values(sigma, angle);
+                let expected = sigma[0] / sigma.iter().fold(f64::INFINITY, |a, b| a.min(*b));
+                let got = condition_number(&j).unwrap_or_else(|| panic!("{sigma:?} {angle}"));
+                assert!((got / expected - 1.0).abs() < 1e-13 + 16.0 * f64::EPSILON * expected, "{sigma:?}: {got}");
+            }
+        }
+    }
+
+    #[test]
     fn gives_the_singular_vectors_of_the_extreme_singular_values() {
         let j = with_singular_values([3.5, 2.4, 2.3, 0.9, 0.67, 0.32], 0.7);
         let (condition, largest, smallest) = condition_number_with_vectors(&j).unwrap();
-        assert_eq!(Some(condition), condition_number(&j));
+        assert!((condition / condition_number(&j).unwrap() - 1.0).abs() < 2e-13, "{condition}");
         // |J·v| is σ for a unit right singular vector v.
         let norm = |v: &[f64; 6]| (0..6).map(|r| dot(&j[r], v).powi(2)).sum::<f64>().sqrt();
         assert!((norm(&largest) / 3.5 - 1.0).abs() < 1e-13 && (norm(&smallest) / 0.32 - 1.0).abs() < 1e-13);
@@ -289,9 +457,12 @@ mod tests {
 
     #[test]
     fn gives_up_without_a_proof_or_a_regular_matrix() {
-        // σ₁ and σ₂ within 0.05 %: A⁹⁶ cannot separate them, so no certificate.
+        // σ₁ and σ₂ within 0.05 %: A⁹⁶ cannot separate them, so no certificate for the
+        // vectors; the Sturm counts prove the value itself.
         let close = with_singular_values([3.0, 2.9985, 1.0, 1.0, 0.5, 0.4], 0.4);
-        assert_eq!(condition_number(&close), None);
+        assert_eq!(condition_number_with_vectors(&close), None);
+        let got = condition_number(&close).unwrap();
+        assert!((got / (3.0 / 0.4) - 1.0).abs() < 1e-13, "{got}");
         let mut singular = with_singular_values([3.0, 2.0, 1.0, 1.0, 0.5, 0.4], 0.4);
         singular[5] = singular[4];
         assert_eq!(condition_number(&singular), None);

@@ -1,4 +1,4 @@
-//! Jᵀ·x = b for the 6×6 Jacobian, by Gaussian elimination with partial pivoting.
+//! Jᵀ·x = b for the 6×6 Jacobian, and J⁻ᵀ, by Gaussian elimination with partial pivoting.
 //!
 //! Generic over [`Real`] so that the generator can count its operations by running it on a
 //! counting number type; for f64 every loop has constant bounds and unrolls into straight-line
@@ -42,12 +42,12 @@ pub fn solve_transposed<T: Real>(jacobian: &[[T; 6]; 6], b: &[T; 6]) -> Option<(
     // One call per column with the column as a constant, so that every index is known at compile
     // time and the matrix lives in registers (a loop over columns is too large to unroll).
     let inverse_pivots = [
-        eliminate::<T, 0>(&mut rows),
-        eliminate::<T, 1>(&mut rows),
-        eliminate::<T, 2>(&mut rows),
-        eliminate::<T, 3>(&mut rows),
-        eliminate::<T, 4>(&mut rows),
-        eliminate::<T, 5>(&mut rows),
+        eliminate::<T, 0, 7>(&mut rows),
+        eliminate::<T, 1, 7>(&mut rows),
+        eliminate::<T, 2, 7>(&mut rows),
+        eliminate::<T, 3, 7>(&mut rows),
+        eliminate::<T, 4, 7>(&mut rows),
+        eliminate::<T, 5, 7>(&mut rows),
     ];
     let mut x = [T::from_f64(0.0); 6];
     substitute::<T, 5>(&rows, &inverse_pivots, &mut x);
@@ -68,24 +68,70 @@ pub fn solve_transposed<T: Real>(jacobian: &[[T; 6]; 6], b: &[T; 6]) -> Option<(
     Some((x, determinant))
 }
 
+/// J⁻ᵀ, None if J is singular or not finite (as in [`solve_transposed`]): the elimination of
+/// [Jᵀ | I] and six back substitutions, straight-line code like the solve.
+#[inline(always)]
+pub fn inverse_transposed(jacobian: &[[f64; 6]; 6]) -> Option<[[f64; 6]; 6]> {
+    let mut rows: [[f64; 12]; 6] =
+        core::array::from_fn(|i| core::array::from_fn(|j| if j < 6 { jacobian[j][i] } else { f64::from(j - 6 == i) }));
+    let inverse_pivots = [
+        eliminate::<f64, 0, 12>(&mut rows),
+        eliminate::<f64, 1, 12>(&mut rows),
+        eliminate::<f64, 2, 12>(&mut rows),
+        eliminate::<f64, 3, 12>(&mut rows),
+        eliminate::<f64, 4, 12>(&mut rows),
+        eliminate::<f64, 5, 12>(&mut rows),
+    ];
+    let mut x = [[0.0; 6]; 6];
+    substitute_rows::<5>(&rows, &inverse_pivots, &mut x);
+    substitute_rows::<4>(&rows, &inverse_pivots, &mut x);
+    substitute_rows::<3>(&rows, &inverse_pivots, &mut x);
+    substitute_rows::<2>(&rows, &inverse_pivots, &mut x);
+    substitute_rows::<1>(&rows, &inverse_pivots, &mut x);
+    substitute_rows::<0>(&rows, &inverse_pivots, &mut x);
+    let magnitude = |k: usize| rows[k][k].abs();
+    let largest = (0..6).fold(0.0, |largest, k| magnitude(k).max(largest));
+    let regular = (0..6).all(|k| magnitude(k) > 1e-12 * largest);
+    (regular && x.as_flattened().iter().all(|v| v.is_finite())).then_some(x)
+}
+
+/// Row `K` of the solution of U·X = (the eliminated right-hand sides), the later rows known.
+#[inline(always)]
+fn substitute_rows<const K: usize>(rows: &[[f64; 12]; 6], inverse_pivots: &[f64; 6], x: &mut [[f64; 6]; 6]) {
+    let mut sum: [f64; 6] = rows[K][6..].try_into().expect("six right-hand sides");
+    for j in K + 1..6 {
+        for c in 0..6 {
+            sum[c] -= rows[K][j] * x[j][c];
+        }
+    }
+    x[K] = sum.map(|v| v * inverse_pivots[K]);
+}
+
 /// Column `K`: the largest remaining entry to the pivot row `K`, then eliminated from the rows
-/// below. Returns 1/pivot.
+/// below (all `W` columns: the matrix and the right-hand sides). Returns 1/pivot.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // two rows by one index
-fn eliminate<T: Real, const K: usize>(rows: &mut [[T; 7]; 6]) -> T {
-    for candidate in K + 1..6 {
-        // A swap of the live columns as selects: no branch.
-        let swap = rows[candidate][K].abs() > rows[K][K].abs();
-        for j in K..7 {
-            let (pivot, other) = (rows[K][j], rows[candidate][j]);
-            rows[K][j] = if swap { other } else { pivot };
-            rows[candidate][j] = if swap { pivot } else { other };
+fn eliminate<T: Real, const K: usize, const W: usize>(rows: &mut [[T; W]; 6]) -> T {
+    // A knockout tournament of the remaining rows, the larger of each pair moved up: three
+    // rounds deep instead of a chain of five (the other rows' order does not matter).
+    let mut stride = 1;
+    while K + stride < 6 {
+        for upper in (K..6 - stride).step_by(2 * stride) {
+            let lower = upper + stride;
+            // A swap of the live columns as selects: no branch.
+            let swap = rows[lower][K].abs() > rows[upper][K].abs();
+            for j in K..W {
+                let (kept, other) = (rows[upper][j], rows[lower][j]);
+                rows[upper][j] = if swap { other } else { kept };
+                rows[lower][j] = if swap { kept } else { other };
+            }
         }
+        stride *= 2;
     }
     let inverse_pivot = T::from_f64(1.0) / rows[K][K];
     for row in K + 1..6 {
         let factor = rows[row][K] * inverse_pivot;
-        for j in K + 1..7 {
+        for j in K + 1..W {
             rows[row][j] = rows[row][j] - factor * rows[K][j];
         }
     }
@@ -124,6 +170,27 @@ mod tests {
         for (a, e) in x.iter().zip(x_true) {
             assert!((a - e).abs() < 1e-12, "{x:?}");
         }
+    }
+
+    #[test]
+    #[allow(clippy::needless_range_loop)] // rows and columns by index
+    fn inverts_the_transpose_of_a_matrix_that_needs_pivoting() {
+        let j: [[f64; 6]; 6] = core::array::from_fn(|i| {
+            core::array::from_fn(|k| if k == (i + 2) % 6 { 1.5 + i as f64 } else { 0.2 * (i as f64 - k as f64).sin() })
+        });
+        let x = super::inverse_transposed(&j).expect("regular");
+        // X = J⁻ᵀ: Jᵀ·X = I.
+        for r in 0..6 {
+            for c in 0..6 {
+                let product: f64 = (0..6).map(|k| j[k][r] * x[k][c]).sum();
+                assert!((product - f64::from(r == c)).abs() < 1e-14, "({r}, {c}): {product}");
+            }
+        }
+        let mut singular = j;
+        singular[3] = singular[1];
+        assert_eq!(super::inverse_transposed(&singular), None);
+        singular[3][0] = f64::INFINITY;
+        assert_eq!(super::inverse_transposed(&singular), None);
     }
 
     #[test]
