@@ -149,7 +149,7 @@ const COLUMNS: [u8; rigid::SIGNALS] = {
 };
 
 /// The exact 2-norm condition number: the kernel's certified method, or an SVD where it finds
-/// no certificate (top singular values too close to separate cheaply).
+/// no certificate (a Jacobian too near singular for its inverse to be trusted).
 fn condition_number(jacobian: &[[f64; 6]; 6]) -> f64 {
     condition::condition_number(jacobian)
         .unwrap_or_else(|| psu6_model::kinematics::condition_number(&Matrix6::from_fn(|i, j| jacobian[i][j])))
