@@ -16,6 +16,8 @@ pub fn solve_symmetric(m: &[[f64; 6]; 6], b: &[f64; 6]) -> Option<[f64; 6]> {
 pub struct SymmetricFactor {
     l: [[f64; 6]; 6],
     d: [f64; 6],
+    /// 1/d, for the solves: products instead of divisions on their dependency chain.
+    d_inverse: [f64; 6],
 }
 
 impl SymmetricFactor {
@@ -25,6 +27,7 @@ impl SymmetricFactor {
     pub fn new(m: &[[f64; 6]; 6]) -> SymmetricFactor {
         let mut l = [[0.0; 6]; 6];
         let mut d = [0.0; 6];
+        let mut d_inverse = [0.0; 6];
         for j in 0..6 {
             let mut pivot = m[j][j];
             for k in 0..j {
@@ -32,6 +35,7 @@ impl SymmetricFactor {
             }
             d[j] = pivot;
             let inverse = 1.0 / pivot;
+            d_inverse[j] = inverse;
             for i in j + 1..6 {
                 let mut sum = m[j][i];
                 for k in 0..j {
@@ -40,7 +44,7 @@ impl SymmetricFactor {
                 l[i][j] = sum * inverse;
             }
         }
-        SymmetricFactor { l, d }
+        SymmetricFactor { l, d, d_inverse }
     }
 
     /// Every pivot above 1e-12 of M's largest diagonal entry (false for NaN).
@@ -53,7 +57,7 @@ impl SymmetricFactor {
     #[inline(always)]
     #[allow(clippy::needless_range_loop)] // triangular index pairs
     pub fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
-        let (l, d) = (&self.l, &self.d);
+        let (l, d_inverse) = (&self.l, &self.d_inverse);
         let mut x = *b;
         for i in 1..6 {
             for k in 0..i {
@@ -61,7 +65,7 @@ impl SymmetricFactor {
             }
         }
         for i in 0..6 {
-            x[i] /= d[i];
+            x[i] *= d_inverse[i];
         }
         for i in (0..5).rev() {
             for k in i + 1..6 {

@@ -86,8 +86,15 @@ impl Default for ElasticModel {
 }
 
 /// What an error of the generated elastic equations tells the user.
+#[cold]
 fn model_error(error: psu6_equations::PoseError) -> String {
     format!("the elastic model: {}", describe(&error))
+}
+
+/// What an error of the commanded motion's sliders tells the user.
+#[cold]
+fn command_error(error: psu6_equations::PoseError) -> String {
+    format!("the commanded pose: {}", describe(&error))
 }
 
 /// The commanded motion at a time: pose, rate, acceleration.
@@ -99,14 +106,15 @@ struct Command {
 }
 
 impl Command {
+    #[inline(always)]
     fn ahead(&self, tau: f64) -> Command {
         let (q, q_dot) = extrapolated(&self.q, &self.q_dot, &self.q_ddot, tau);
         Command { q, q_dot, q_ddot: self.q_ddot }
     }
 
+    #[inline(always)]
     fn sliders(&self) -> Result<SliderMotion, String> {
-        psu6_equations::slider_motion(&self.q, &self.q_dot, &self.q_ddot)
-            .map_err(|e| format!("the commanded pose: {}", describe(&e)))
+        psu6_equations::slider_motion(&self.q, &self.q_dot, &self.q_ddot).map_err(command_error)
     }
 }
 
@@ -474,16 +482,22 @@ impl ElasticModel {
         // rates as that deflection per millisecond.
         let stiffness = self.values[elastic::SPRING_PARAMETERS.start];
         let deflection = self.weight() / stiffness;
+        // The integrator asks only for finite numbers: a plain comparison is their maximum.
+        let larger = |a: f64, b: f64| if a > b { a } else { b };
         let norm = |estimate: &[f64; 12], before: &[f64; 12], after: &[f64; 12]| {
-            let block = |range: std::ops::Range<usize>, floor: f64| {
-                let scale = range.clone().map(|i| before[i].abs().max(after[i].abs())).fold(floor, f64::max);
-                range.map(|i| estimate[i].abs()).fold(0.0, f64::max) / (tolerance * scale)
+            let block = |first: usize, floor: f64| {
+                let (mut scale, mut error) = (floor, 0.0);
+                for i in first..first + 6 {
+                    scale = larger(scale, larger(before[i].abs(), after[i].abs()));
+                    error = larger(error, estimate[i].abs());
+                }
+                error / (tolerance * scale)
             };
-            block(0..6, deflection).max(block(6..12, deflection * 1e3))
+            larger(block(0, deflection), block(6, deflection * 1e3))
         };
         // The candidate solution's stage at the span's end evaluates everything the outputs
         // need: the last of them is the outputs' evaluation after the step.
-        let mut at_end: Option<([f64; 12], Command, SliderMotion, ElasticSolution)> = None;
+        let mut at_end: Option<([f64; 12], ElasticSolution)> = None;
         // The sliders of the last stage's time: two stages share the step's end, and the first
         // stage the step's start, whose sliders are above.
         let mut sliders_at = (0.0, start_sliders);
@@ -491,7 +505,12 @@ impl ElasticModel {
         let derivative = |tau: f64, y: &[f64; 12], candidate: bool| -> Result<[f64; 12], String> {
             let command = start.ahead(tau);
             if sliders_at.0 != tau {
-                sliders_at = (tau, command.sliders()?);
+                // Into place, not through a Result of the whole motion.
+                sliders_at.0 = tau;
+                match psu6_equations::slider_motion(&command.q, &command.q_dot, &command.q_ddot) {
+                    Ok(motion) => sliders_at.1 = motion,
+                    Err(e) => return Err(command_error(e)),
+                }
             }
             let sliders = &sliders_at.1;
             let deviation: [f64; 6] = y[..6].try_into().expect("six");
@@ -499,7 +518,7 @@ impl ElasticModel {
             let (q, q_dot) = (add(&command.q, &deviation), add(&command.q_dot, &rate));
             let q_ddot = if candidate && tau == span {
                 let solution = self.solve(&q, &q_dot, sliders)?;
-                at_end = Some((*y, command, *sliders, solution));
+                at_end = Some((*y, solution));
                 solution.q_ddot
             } else {
                 psu6_equations::elastic_acceleration(&q, &q_dot, sliders, &load, &platform, &spring)
@@ -540,9 +559,12 @@ impl ElasticModel {
         TABLE.write(&mut self.values, Key::ActualPoseRate, &add(&end.q_dot, &rate));
         self.step_size = step_size;
         self.set_time(time);
-        self.last_stage = at_end.filter(|(at, ..)| *at == y).map(|(_, command, sliders, solution)| LastStage {
+        // The last stage evaluated is the solution's at the span's end (its command `end`, its
+        // sliders the last ones computed) when its state is the one accepted.
+        let (sliders_time, sliders) = sliders_at;
+        self.last_stage = at_end.filter(|(at, _)| *at == y && sliders_time == span).map(|(_, solution)| LastStage {
             from: self.evaluated_from(),
-            command,
+            command: end,
             sliders,
             solution,
         });

@@ -279,23 +279,31 @@ fn settable(access: &[Access], vr: u32, settable: Settable) -> Result<bool, Acce
 /// the inputs' time (they are the commanded motion at it, extrapolated from then). Err names
 /// the first that cannot be set; those before it are written.
 #[inline(always)]
-fn write_reals(
-    (values, access): (&mut [f64], &[Access]),
+fn write_reals<const N: usize>(
+    (values, access): (&mut [f64; N], &[Access; N]),
     (refs, new): (&[u32], &[f64]),
     settable: Settable,
     (inputs_time, time): (&mut f64, f64),
 ) -> Result<(), (u32, AccessError)> {
+    // Both models' inputs are this one range (a test checks the tables): the common case is
+    // one comparison, the rest looked up.
+    let inputs = signals::rigid::INPUTS;
+    let mut input_set = false;
+    let mut written = Ok(());
     for (&vr, &value) in refs.iter().zip(new) {
-        match access.get(vr as usize) {
-            // The common case first: an input (Real, settable in every state).
-            Some(signal) if signal.role == Role::Input => *inputs_time = time,
-            _ => {
-                self::settable(access, vr, settable).map_err(|e| (vr, e))?;
-            }
+        let index = vr as usize;
+        if inputs.contains(&index) {
+            input_set = true;
+        } else if let Err(e) = self::settable(access, vr, settable) {
+            written = Err((vr, e));
+            break;
         }
-        values[vr as usize] = value;
+        values[index] = value;
     }
-    Ok(())
+    if input_set {
+        *inputs_time = time;
+    }
+    written
 }
 
 /// Boolean signal `vr` of a model whose signals are `access`: `reachable` or `within_stroke`.
@@ -384,6 +392,7 @@ fn through_extrapolation(row: &mut [f64], lead: f64) {
 }
 
 /// The commanded pose and rate `lead` seconds after the inputs' time, the acceleration held.
+#[inline(always)]
 fn extrapolated(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6], lead: f64) -> ([f64; 6], [f64; 6]) {
     if lead == 0.0 {
         return (*q, *q_dot);
@@ -449,27 +458,34 @@ fn check_inputs(table: &Table, values: &[f64]) -> Result<(), String> {
 }
 
 /// Updates which sliders are outside their stroke; a notice for those that just left it.
+#[inline]
 fn track_stroke(outside_stroke: &mut [bool; 6], time: f64, s: &[f64; 6]) -> Option<String> {
     let strokes = psu6_equations::STROKES;
-    let excess: [f64; 6] =
-        std::array::from_fn(|i| strokes[i].map_or(0.0, |stroke| psu6_model::geometry::stroke_excess(stroke, s[i])));
-    let outside = excess.map(|beyond| beyond > 0.0);
+    let outside: [bool; 6] = std::array::from_fn(|i| strokes[i].is_some_and(|[low, high]| s[i] < low || s[i] > high));
     let left = std::mem::replace(outside_stroke, outside);
     // The usual case, no slider just left its stroke, builds no text.
-    if !(0..6).any(|i| outside[i] && !left[i]) {
-        return None;
+    if (0..6).any(|i| outside[i] && !left[i]) {
+        Some(stroke_notice(time, s, &outside, &left))
+    } else {
+        None
     }
+}
+
+/// The notice for the sliders that are `outside` their stroke and were not before (`left`).
+#[cold]
+#[inline(never)]
+fn stroke_notice(time: f64, s: &[f64; 6], outside: &[bool; 6], left: &[bool; 6]) -> String {
     let mut text = format!("at t = {}:", psu6_model::display_time(time));
-    for (i, stroke) in strokes.iter().enumerate() {
-        if let (Some([low, high]), true, false) = (stroke, outside[i], left[i]) {
-            let (slider, beyond, s) = (i + 1, excess[i], s[i]);
+    for (i, stroke) in psu6_equations::STROKES.iter().enumerate() {
+        if let (Some(stroke @ [low, high]), true, false) = (stroke, outside[i], left[i]) {
+            let (slider, beyond, s) = (i + 1, psu6_model::geometry::stroke_excess(*stroke, s[i]), s[i]);
             let _ = std::fmt::Write::write_fmt(
                 &mut text,
                 format_args!(" slider {slider} is {beyond:.6} m outside its stroke [{low}, {high}] m (s = {s:.6} m);"),
             );
         }
     }
-    Some(format!("{text} within_stroke is false"))
+    format!("{text} within_stroke is false")
 }
 
 /// The platform parameters' plausibility, naming the parameters.
