@@ -502,7 +502,7 @@ impl ElasticModel {
         // stage the step's start, whose sliders are above.
         let mut sliders_at = (0.0, start_sliders);
         let (load, platform, spring) = self.parameters();
-        let derivative = |tau: f64, y: &[f64; 12], candidate: bool| -> Result<[f64; 12], String> {
+        let derivative = |tau: f64, y: &[f64; 12], candidate: bool, dy: &mut [f64; 12]| -> Result<(), String> {
             let command = start.ahead(tau);
             if sliders_at.0 != tau {
                 // Into place, not through a Result of the whole motion.
@@ -527,10 +527,9 @@ impl ElasticModel {
             if !psu6_model::signals::all_finite(&q_ddot) {
                 return Err("the elastic model's acceleration overflowed: the inputs or the state are too large".into());
             }
-            let mut dy = [0.0; 12];
             dy[..6].copy_from_slice(&rate);
             dy[6..].copy_from_slice(&sub(&q_ddot, &command.q_ddot));
-            Ok(dy)
+            Ok(())
         };
         let mut step_size = if self.step_size > 0.0 { self.step_size } else { span };
         match integrator::integrate(derivative, (0.0, span), &mut y, &mut step_size, norm) {

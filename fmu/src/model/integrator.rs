@@ -120,13 +120,14 @@ fn combination<const N: usize>(weights: &[f64], k: &[[f64; N]]) -> [f64; N] {
 /// not a hang.
 pub const MAX_STEPS: usize = 100_000;
 
-/// Integrates `y` from `t0` to `t1` with the derivative `f(t, y, candidate)`, each step
-/// accepted when `error_norm(estimate, y_old, y_new) ≤ 1`. `candidate` is true at the stage
+/// Integrates `y` from `t0` to `t1` with the derivative `f(t, y, candidate, dy)` (written into
+/// `dy`, in place: no copy of the result), each step accepted when
+/// `error_norm(estimate, y_old, y_new) ≤ 1`. `candidate` is true at the stage
 /// whose state is the step's solution (the first stage of the next step): a caller that needs
 /// more than the derivative at the solution computes it there only. `h` is the first step
 /// tried and, on return, the step to try next. Returns the number of steps taken.
 pub fn integrate<const N: usize, E>(
-    mut f: impl FnMut(f64, &[f64; N], bool) -> Result<[f64; N], E>,
+    mut f: impl FnMut(f64, &[f64; N], bool, &mut [f64; N]) -> Result<(), E>,
     (t0, t1): (f64, f64),
     y: &mut [f64; N],
     h: &mut f64,
@@ -137,7 +138,7 @@ pub fn integrate<const N: usize, E>(
     // The step the error control asks for; a step is shorter only where the span ends.
     let mut proposal = if *h > 0.0 && h.is_finite() { *h } else { span };
     let mut k = [[0.0; N]; STAGES];
-    k[0] = f(t, y, false).map_err(|error| Stop::Derivative { t, error })?;
+    f(t, y, false, &mut k[0]).map_err(|error| Stop::Derivative { t, error })?;
     let mut steps = 0;
     while t < t1 {
         if steps == MAX_STEPS {
@@ -158,7 +159,7 @@ pub fn integrate<const N: usize, E>(
             // The last step's end is the span's end exactly (the solution is placed there).
             let end = if last { t1 } else { t + step };
             let at = if C[s] == 1.0 { end } else { t + C[s] * step };
-            k[s + 1] = f(at, &stage, s == STAGES - 2).map_err(|error| Stop::Derivative { t: at, error })?;
+            f(at, &stage, s == STAGES - 2, &mut k[s + 1]).map_err(|error| Stop::Derivative { t: at, error })?;
         }
         // `stage` is now the solution (A's last row is its weights).
         let estimate = combination(&E, &k).map(|e| step * e);
@@ -208,7 +209,10 @@ mod tests {
             let mut y = [1.0, 0.0];
             let mut h = 1e-3;
             let steps = integrate::<2, ()>(
-                |_, y, _| Ok([y[1], -omega * omega * y[0]]),
+                |_, y, _, dy| {
+                    *dy = [y[1], -omega * omega * y[0]];
+                    Ok(())
+                },
                 (0.0, 0.2),
                 &mut y,
                 &mut h,
@@ -272,11 +276,12 @@ mod tests {
         let mut y = [1.0, 0.0];
         let mut candidates = Vec::new();
         integrate::<2, ()>(
-            |_, y, candidate| {
+            |_, y, candidate, dy| {
                 if candidate {
                     candidates.push(*y);
                 }
-                Ok([y[1], -y[0]])
+                *dy = [y[1], -y[0]];
+                Ok(())
             },
             (0.0, 1.0),
             &mut y,
@@ -292,10 +297,21 @@ mod tests {
     fn lands_on_the_end_and_reports_failures() {
         let mut y = [0.0, 1.0];
         let mut h = 0.3;
-        integrate::<2, ()>(|_, y, _| Ok([y[1], 0.0]), (0.0, 1.0), &mut y, &mut h, relative(1e-8)).unwrap();
+        let drift = |_, y: &[f64; 2], _, dy: &mut [f64; 2]| {
+            *dy = [y[1], 0.0];
+            Ok(())
+        };
+        integrate::<2, ()>(drift, (0.0, 1.0), &mut y, &mut h, relative(1e-8)).unwrap();
         assert!((y[0] - 1.0).abs() < 1e-15, "{y:?}");
         let failing = integrate::<2, &str>(
-            |t, y, _| if t > 0.5 { Err("beyond") } else { Ok([y[1], 0.0]) },
+            |t, y, _, dy| {
+                *dy = [y[1], 0.0];
+                if t > 0.5 {
+                    Err("beyond")
+                } else {
+                    Ok(())
+                }
+            },
             (0.0, 1.0),
             &mut [0.0, 1.0],
             &mut 0.1,
@@ -304,7 +320,10 @@ mod tests {
         assert!(matches!(failing, Err(Stop::Derivative { error: "beyond", .. })));
         // Non-finite derivatives past t = 0.5: the step shrinks to nothing there.
         let blowing_up = integrate::<2, ()>(
-            |t, y, _| Ok([if t > 0.5 { f64::NAN } else { y[1] }, 0.0]),
+            |t, y, _, dy| {
+                *dy = [if t > 0.5 { f64::NAN } else { y[1] }, 0.0];
+                Ok(())
+            },
             (0.0, 1.0),
             &mut [1.0, 0.0],
             &mut 0.1,
@@ -312,8 +331,11 @@ mod tests {
         );
         assert!(matches!(blowing_up, Err(Stop::StepSize { .. })), "{blowing_up:?}");
         // A span more steps long than the budget: it ends there.
-        let endless =
-            integrate::<2, ()>(|_, y, _| Ok([y[1], -y[0]]), (0.0, 1e7), &mut [1.0, 0.0], &mut 1.0, relative(1e-8));
+        let oscillator = |_, y: &[f64; 2], _, dy: &mut [f64; 2]| {
+            *dy = [y[1], -y[0]];
+            Ok(())
+        };
+        let endless = integrate::<2, ()>(oscillator, (0.0, 1e7), &mut [1.0, 0.0], &mut 1.0, relative(1e-8));
         assert!(matches!(endless, Err(Stop::Budget { t }) if t > 0.0 && t < 1e7), "{endless:?}");
     }
 }
