@@ -103,7 +103,8 @@ impl Emitter<'_> {
         let body = self.body(spec, tail);
         let signature: syn::Signature = syn::parse2(spec.signature.clone()).expect("a function signature");
         let name = &signature.ident;
-        let (baseline, avx) = (format_ident!("{name}_baseline"), format_ident!("{name}_avx"));
+        let (baseline, avx, sse2) =
+            (format_ident!("{name}_baseline"), format_ident!("{name}_avx"), format_ident!("{name}_sse2"));
         let arguments: Vec<&syn::Pat> = signature
             .inputs
             .iter()
@@ -113,23 +114,34 @@ impl Emitter<'_> {
             })
             .collect();
         let (inputs, output) = (&signature.inputs, &signature.output);
-        let (baseline_signature, avx_signature) =
-            (quote!(fn #baseline(#inputs) #output), quote!(fn #avx(#inputs) #output));
+        let (baseline_signature, avx_signature, sse2_signature) = (
+            quote!(fn #baseline(#inputs) #output),
+            quote!(fn #avx(#inputs) #output),
+            quote!(fn #sse2(#inputs) #output),
+        );
         let doc = spec.doc;
+        // The dispatcher inlines into its callers, which then call a build directly; each
+        // build holds the one copy of the body compiled for it.
         quote! {
             #[doc = #doc]
+            #[inline]
             pub #signature {
                 #[cfg(target_arch = "x86_64")]
                 if avx() {
                     // SAFETY: the CPU has AVX.
                     return unsafe { #avx(#(#arguments),*) };
                 }
-                #baseline(#(#arguments),*)
+                #sse2(#(#arguments),*)
             }
 
             #[doc(hidden)]
             #[inline(always)]
             pub #baseline_signature #body
+
+            #[inline(never)]
+            #sse2_signature {
+                #baseline(#(#arguments),*)
+            }
 
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx")]
