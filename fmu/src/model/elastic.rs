@@ -45,22 +45,17 @@ pub struct ElasticModel {
     derivatives: ElasticOutputDerivatives,
     derivatives_known: bool,
     /// The evaluation the integrator's last stage made at the end of the last co-simulation
-    /// step, which is the outputs' evaluation there: `update` takes it while nothing it was made
-    /// from has changed.
+    /// step, which is the outputs' evaluation there: `update` takes it unless something it was
+    /// made from has changed since (every change goes through `changed`, which drops it).
     last_stage: Option<LastStage>,
 }
 
-/// An evaluation of the model and what it was made from.
+/// An evaluation of the model at its current time, inputs, parameters and states.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct LastStage {
-    from: EvaluatedFrom,
-    command: Command,
     sliders: SliderMotion,
     solution: ElasticSolution,
 }
-
-/// Everything an evaluation reads: time, inputs' time, inputs, parameters, states.
-type EvaluatedFrom = [f64; 2 + 24 + 12 + 12];
 
 impl Default for ElasticModel {
     fn default() -> Self {
@@ -285,7 +280,14 @@ impl ElasticModel {
 
     pub fn set_time(&mut self, time: f64) {
         self.values[elastic::TIME] = time;
+        self.changed();
+    }
+
+    /// Something an evaluation reads has changed: the outputs are out of date, and the last
+    /// stage no longer theirs.
+    fn changed(&mut self) {
         self.dirty = true;
+        self.last_stage = None;
     }
 
     /// The start time: the inputs are the motion at it.
@@ -317,21 +319,6 @@ impl ElasticModel {
     }
 
     /// What an evaluation now reads, to tell whether an earlier one still holds.
-    fn evaluated_from(&self) -> EvaluatedFrom {
-        let mut from: EvaluatedFrom = [0.0; std::mem::size_of::<EvaluatedFrom>() / std::mem::size_of::<f64>()];
-        let parts = [
-            &[self.values[elastic::TIME], self.inputs_time][..],
-            &self.values[elastic::INPUTS],
-            &self.values[elastic::PLATFORM_PARAMETERS.start..elastic::SPRING_PARAMETERS.end],
-            &self.values[elastic::STATES],
-        ];
-        let mut at = 0;
-        for part in parts {
-            from[at..at + part.len()].copy_from_slice(part);
-            at += part.len();
-        }
-        from
-    }
 
     fn solve(&self, q: &[f64; 6], q_dot: &[f64; 6], sliders: &SliderMotion) -> Result<ElasticSolution, String> {
         let (load, platform, spring) = self.parameters();
@@ -392,7 +379,7 @@ impl ElasticModel {
         TABLE.write(&mut self.values, Key::ActualPose, &q);
         TABLE.write(&mut self.values, Key::ActualPoseRate, &command.q_dot);
         self.started = true;
-        self.dirty = true;
+        self.changed();
         Ok(())
     }
 
@@ -405,8 +392,7 @@ impl ElasticModel {
         self.reachable = false;
         check_inputs(&TABLE, &self.values)?;
         let command = self.command();
-        // The 50-number comparison only where there is a last stage (model exchange has none).
-        let last = self.last_stage.take().filter(|last| last.command == command && last.from == self.evaluated_from());
+        let last = self.last_stage.take();
         let sliders = match &last {
             Some(last) => last.sliders,
             None => command.sliders()?,
@@ -558,15 +544,12 @@ impl ElasticModel {
         TABLE.write(&mut self.values, Key::ActualPoseRate, &add(&end.q_dot, &rate));
         self.step_size = step_size;
         self.set_time(time);
-        // The last stage evaluated is the solution's at the span's end (its command `end`, its
-        // sliders the last ones computed) when its state is the one accepted.
+        // The last stage evaluated is the solution's at the span's end (its sliders the last ones
+        // computed) when its state is the one accepted; kept after `set_time`, which drops it.
         let (sliders_time, sliders) = sliders_at;
-        self.last_stage = at_end.filter(|(at, _)| *at == y && sliders_time == span).map(|(_, solution)| LastStage {
-            from: self.evaluated_from(),
-            command: end,
-            sliders,
-            solution,
-        });
+        self.last_stage = at_end
+            .filter(|(at, _)| *at == y && sliders_time == span)
+            .map(|(_, solution)| LastStage { sliders, solution });
         Ok(())
     }
 
@@ -580,7 +563,7 @@ impl ElasticModel {
             return Err(format!("state {name} is {}", x[k]));
         }
         self.values[elastic::STATES].copy_from_slice(x);
-        self.dirty = true;
+        self.changed();
         Ok(())
     }
 
@@ -666,7 +649,9 @@ impl ElasticModel {
     }
 
     pub fn set_reals(&mut self, refs: &[u32], values: &[f64], settable: Settable) -> Result<(), (u32, AccessError)> {
-        self.dirty |= !refs.is_empty();
+        if !refs.is_empty() {
+            self.changed();
+        }
         let time = self.time();
         super::write_reals((&mut self.values, &Self::ACCESS), (refs, values), settable, (&mut self.inputs_time, time))
     }
@@ -765,6 +750,57 @@ mod tests {
         let error = model.update().unwrap_err();
         assert!(error.starts_with("output F") && error.contains("overflowed"), "{error}");
         assert!(!model.reachable);
+    }
+
+    /// After a step the outputs are the integrator's last stage, bit for bit what evaluating
+    /// again gives; after any change (an input, a state, the time) they are evaluated again.
+    #[test]
+    fn the_last_stage_serves_the_outputs_only_until_something_changes() {
+        if psu6_equations::SPRING_DEFAULT.is_none() {
+            return;
+        }
+        let rig = rig();
+        let mut rng = SplitMix64::new(8);
+        let motion = random_motion(&rig, &mut rng);
+        let inputs = psu6_model::signals::rigid::inputs(&motion, &random_load(&mut rng, 300.0, 60.0));
+        let input_refs: Vec<u32> = elastic::INPUTS.map(|vr| vr as u32).collect();
+        let mut model = ElasticModel::default();
+        model.set_reals(&input_refs, &inputs, Settable::InputsAndParameters).unwrap();
+        model.initialize().unwrap();
+        model.update().unwrap();
+        model.step_to(1e-3).unwrap();
+        assert!(model.last_stage.is_some(), "the step's last stage is the solution's");
+        let outputs = |model: &ElasticModel| model.values;
+        let evaluated_again = |model: &ElasticModel| {
+            let mut again = *model;
+            again.last_stage = None;
+            again.update().unwrap();
+            outputs(&again)
+        };
+        let mut stepped = model;
+        stepped.update().unwrap();
+        assert_eq!(outputs(&stepped), evaluated_again(&model));
+        let changes: [(&str, fn(&mut ElasticModel)); 3] = [
+            ("an input", |m| {
+                let load_x = TABLE.range(Key::Load).start as u32;
+                m.set_reals(&[load_x], &[2500.0], Settable::Inputs).unwrap()
+            }),
+            ("a state", |m| {
+                let mut x = [0.0; 12];
+                m.states(&mut x);
+                x[0] += 1e-6;
+                m.set_states(&x).unwrap()
+            }),
+            ("the time", |m| m.set_time(1.5e-3)),
+        ];
+        for (what, change) in changes {
+            let mut changed = model;
+            change(&mut changed);
+            let expected = evaluated_again(&changed);
+            changed.update().unwrap();
+            assert_eq!(outputs(&changed), expected, "{what}");
+            assert_ne!(outputs(&changed), outputs(&stepped), "{what}: not the step's outputs");
+        }
     }
 
     /// Against central differences of the model's own values, states and inputs moved one at

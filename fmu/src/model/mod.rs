@@ -461,7 +461,8 @@ fn check_inputs(table: &Table, values: &[f64]) -> Result<(), String> {
 #[inline]
 fn track_stroke(outside_stroke: &mut [bool; 6], time: f64, s: &[f64; 6]) -> Option<String> {
     let strokes = psu6_equations::STROKES;
-    let outside: [bool; 6] = std::array::from_fn(|i| strokes[i].is_some_and(|[low, high]| s[i] < low || s[i] > high));
+    let outside: [bool; 6] =
+        std::array::from_fn(|i| strokes[i].is_some_and(|[low, high]| (s[i] < low) | (s[i] > high)));
     let left = std::mem::replace(outside_stroke, outside);
     // The usual case, no slider just left its stroke, builds no text.
     if (0..6).any(|i| outside[i] && !left[i]) {
