@@ -318,8 +318,6 @@ impl ElasticModel {
         (TABLE.read(&self.values, Key::ActualPose), TABLE.read(&self.values, Key::ActualPoseRate))
     }
 
-    /// What an evaluation now reads, to tell whether an earlier one still holds.
-
     fn solve(&self, q: &[f64; 6], q_dot: &[f64; 6], sliders: &SliderMotion) -> Result<ElasticSolution, String> {
         let (load, platform, spring) = self.parameters();
         psu6_equations::elastic_evaluate(q, q_dot, sliders, &load, &platform, &spring).map_err(model_error)
