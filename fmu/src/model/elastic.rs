@@ -778,7 +778,8 @@ mod tests {
         let mut stepped = model;
         stepped.update().unwrap();
         assert_eq!(outputs(&stepped), evaluated_again(&model));
-        let changes: [(&str, fn(&mut ElasticModel)); 3] = [
+        type Change = fn(&mut ElasticModel);
+        let changes: [(&str, Change); 3] = [
             ("an input", |m| {
                 let load_x = TABLE.range(Key::Load).start as u32;
                 m.set_reals(&[load_x], &[2500.0], Settable::Inputs).unwrap()
