@@ -390,22 +390,29 @@ impl ElasticModel {
         self.reachable = false;
         check_inputs(&TABLE, &self.values)?;
         let command = self.command();
-        let last = self.last_stage.take();
-        let sliders = match &last {
-            Some(last) => last.sliders,
-            None => command.sliders()?,
-        };
+        // Bit for bit what evaluating gives: the same function of the same numbers.
+        if let Some(LastStage { sliders, solution }) = self.last_stage.take() {
+            return self.publish(&command, &sliders, &solution);
+        }
+        let sliders = command.sliders()?;
         if !self.started {
             let q = self.quasi_static(&command)?;
             TABLE.write(&mut self.values, Key::ActualPose, &q);
             TABLE.write(&mut self.values, Key::ActualPoseRate, &command.q_dot);
         }
         let (q, q_dot) = self.state();
-        let solution = match last {
-            // Bit for bit what solve gives: the same function of the same numbers.
-            Some(last) => last.solution,
-            None => self.solve(&q, &q_dot, &sliders)?,
-        };
+        let solution = self.solve(&q, &q_dot, &sliders)?;
+        self.publish(&command, &sliders, &solution)
+    }
+
+    /// The outputs of an evaluation at the current state, unless one overflowed.
+    fn publish(
+        &mut self,
+        command: &Command,
+        sliders: &SliderMotion,
+        solution: &ElasticSolution,
+    ) -> Result<Option<String>, String> {
+        let (q, _) = self.state();
         let pose_error = sub(&q, &command.q);
         let outputs: [&[f64]; 5] = [&sliders.s, &solution.forces, &pose_error, &solution.tensions, &solution.q_ddot];
         let groups: [(Key, &[f64]); 5] = std::array::from_fn(|i| (OUTPUTS[i], outputs[i]));
@@ -501,7 +508,10 @@ impl ElasticModel {
             let rate: [f64; 6] = y[6..].try_into().expect("six");
             let (q, q_dot) = (add(&command.q, &deviation), add(&command.q_dot, &rate));
             let q_ddot = if candidate && tau == span {
-                let solution = self.solve(&q, &q_dot, sliders)?;
+                let solution = match psu6_equations::elastic_evaluate(&q, &q_dot, sliders, &load, &platform, &spring) {
+                    Ok(solution) => solution,
+                    Err(e) => return Err(model_error(e)),
+                };
                 at_end = Some((*y, solution));
                 solution.q_ddot
             } else {
@@ -545,9 +555,11 @@ impl ElasticModel {
         // The last stage evaluated is the solution's at the span's end (its sliders the last ones
         // computed) when its state is the one accepted; kept after `set_time`, which drops it.
         let (sliders_time, sliders) = sliders_at;
-        self.last_stage = at_end
-            .filter(|(at, _)| *at == y && sliders_time == span)
-            .map(|(_, solution)| LastStage { sliders, solution });
+        if let Some((at, solution)) = at_end {
+            if at == y && sliders_time == span {
+                self.last_stage = Some(LastStage { sliders, solution });
+            }
+        }
         Ok(())
     }
 
