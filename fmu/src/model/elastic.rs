@@ -494,19 +494,19 @@ impl ElasticModel {
         let mut sliders_at = (0.0, start_sliders);
         let (load, platform, spring) = self.parameters();
         let derivative = |tau: f64, y: &[f64; 12], candidate: bool, dy: &mut [f64; 12]| -> Result<(), String> {
-            let command = start.ahead(tau);
+            let (command_q, command_q_dot) = extrapolated(&start.q, &start.q_dot, &start.q_ddot, tau);
             if sliders_at.0 != tau {
                 // Into place, not through a Result of the whole motion.
                 sliders_at.0 = tau;
-                match psu6_equations::slider_motion(&command.q, &command.q_dot, &command.q_ddot) {
+                match psu6_equations::slider_motion(&command_q, &command_q_dot, &start.q_ddot) {
                     Ok(motion) => sliders_at.1 = motion,
                     Err(e) => return Err(command_error(e)),
                 }
             }
             let sliders = &sliders_at.1;
-            let deviation: [f64; 6] = y[..6].try_into().expect("six");
-            let rate: [f64; 6] = y[6..].try_into().expect("six");
-            let (q, q_dot) = (add(&command.q, &deviation), add(&command.q_dot, &rate));
+            // y is the deviation from the command and its rate.
+            let q: [f64; 6] = std::array::from_fn(|k| command_q[k] + y[k]);
+            let q_dot: [f64; 6] = std::array::from_fn(|k| command_q_dot[k] + y[6 + k]);
             let q_ddot = if candidate && tau == span {
                 let solution = match psu6_equations::elastic_evaluate(&q, &q_dot, sliders, &load, &platform, &spring) {
                     Ok(solution) => solution,
@@ -521,8 +521,10 @@ impl ElasticModel {
             if !psu6_model::signals::all_finite(&q_ddot) {
                 return Err("the elastic model's acceleration overflowed: the inputs or the state are too large".into());
             }
-            dy[..6].copy_from_slice(&rate);
-            dy[6..].copy_from_slice(&sub(&q_ddot, &command.q_ddot));
+            for k in 0..6 {
+                dy[k] = y[6 + k];
+                dy[6 + k] = q_ddot[k] - start.q_ddot[k];
+            }
             Ok(())
         };
         let mut step_size = if self.step_size > 0.0 { self.step_size } else { span };
