@@ -154,6 +154,32 @@ fn the_avx_and_baseline_builds_agree_bit_for_bit() {
         let avx = acceleration(built_rig::elastic_acceleration);
         compared += usize::from(avx.is_ok());
         assert_eq!(avx, acceleration(built_rig::elastic_acceleration_baseline), "state {k}");
+        // Without the inputs' check: the same numbers for finite inputs.
+        assert_eq!(avx, acceleration(built_rig::elastic_acceleration_unchecked), "state {k}");
+        assert_eq!(motion_bits(built_rig::slider_motion), motion_bits(built_rig::slider_motion_unchecked), "state {k}");
     }
     assert!(compared > 9_000, "{compared} valid states");
+}
+
+/// The functions without the inputs' check return, not panic, on a non-finite input: NaN
+/// results or an error of the computation (the checked functions name the input instead).
+#[test]
+fn the_unchecked_functions_return_on_non_finite_inputs() {
+    let built = common::built();
+    let spring = psu6_model::elastic::Spring::of(&built.rig).map(|s| [s.stiffness, s.damping]).unwrap();
+    let platform = built.rig.platform.values();
+    let motion = psu6_model::Motion::default();
+    let (q, q_dot, q_ddot): ([f64; 6], [f64; 6], [f64; 6]) = (motion.q.into(), motion.qd.into(), motion.qdd.into());
+    let sliders = psu6_equations::slider_motion(&q, &q_dot, &q_ddot).unwrap();
+    for bad in [f64::NAN, f64::INFINITY] {
+        let mut state = q;
+        state[4] = bad;
+        let unchecked =
+            psu6_equations::elastic_acceleration_unchecked(&state, &q_dot, &sliders, &[0.0; 6], &platform, &spring);
+        assert!(unchecked.map_or(true, |a| a.iter().any(|v| !v.is_finite())), "{unchecked:?}");
+        let checked = psu6_equations::elastic_acceleration(&state, &q_dot, &sliders, &[0.0; 6], &platform, &spring);
+        assert_eq!(checked, Err(psu6_equations::PoseError::NonFinite { variable: "actual_pitch" }));
+        let motion = psu6_equations::slider_motion_unchecked(&state, &q_dot, &q_ddot);
+        assert!(motion.map_or(true, |m| m.s.iter().any(|v| !v.is_finite())), "{motion:?}");
+    }
 }

@@ -70,21 +70,33 @@ impl Guard {
 /// The finiteness check of the inputs `reads` (labelled as users know them): one branch on the
 /// hot path.
 pub fn finiteness_check(reads: &[TokenStream], labels: &[String]) -> TokenStream {
-    let (last_label, first_labels) = labels.split_last().expect("every function reads an input");
-    let (last_read, first_reads) = reads.split_last().expect("every function reads an input");
-    // The sum of finite values is finite or overflows to ±∞; a non-finite value makes it ±∞
-    // or NaN. So sum − sum ≠ 0 catches every non-finite input with one compare (and, rarely,
-    // an overflowing sum, which the cold path lets through).
-    let probe = balanced(reads, &|a, b, single| if single { quote!(#a + #b) } else { quote!(#a + (#b)) });
+    let probe = finiteness_probe(reads);
+    let variable = first_non_finite(reads, labels);
     quote! {
         let finite_probe = #probe;
         if finite_probe - finite_probe != 0.0 {
-            let variable = #(if !#first_reads.is_finite() { Some(#first_labels) } else)*
-                if !#last_read.is_finite() { Some(#last_label) } else { None };
+            let variable = #variable;
             if let Some(variable) = variable {
                 return Err(PoseError::NonFinite { variable });
             }
         }
+    }
+}
+
+/// The sum of `reads`, as a balanced tree: the sum of finite values is finite or overflows to
+/// ±∞, a non-finite value makes it ±∞ or NaN, so sum − sum ≠ 0 catches every non-finite input
+/// with one compare (and, rarely, an overflowing sum, which [`first_non_finite`] lets through).
+pub fn finiteness_probe(reads: &[TokenStream]) -> TokenStream {
+    balanced(reads, &|a, b, single| if single { quote!(#a + #b) } else { quote!(#a + (#b)) })
+}
+
+/// `Some(label)` of the first of `reads` that is not finite, or None.
+pub fn first_non_finite(reads: &[TokenStream], labels: &[String]) -> TokenStream {
+    let (last_label, first_labels) = labels.split_last().expect("every function reads an input");
+    let (last_read, first_reads) = reads.split_last().expect("every function reads an input");
+    quote! {
+        #(if !#first_reads.is_finite() { Some(#first_labels) } else)*
+            if !#last_read.is_finite() { Some(#last_label) } else { None }
     }
 }
 

@@ -74,15 +74,21 @@ struct Emitter<'a> {
 impl Emitter<'_> {
     /// The finiteness check of every input the roots read.
     fn finiteness_check(&self, roots: &[Expr]) -> TokenStream {
+        let (reads, labels) = self.inputs_read(roots);
+        guards::finiteness_check(&reads, &labels)
+    }
+
+    /// The inputs the roots read: how the code reads each, and its label.
+    fn inputs_read(&self, roots: &[Expr]) -> (Vec<TokenStream>, Vec<String>) {
         let graph = self.graph;
         let symbols: Vec<Expr> = graph
             .reachable(roots)
             .into_iter()
             .filter(|&e| graph.is_input(e) && self.sources.contains_key(&e))
             .collect();
-        let reads: Vec<TokenStream> = symbols.iter().map(|e| self.sources[e].clone()).collect();
-        let labels: Vec<String> = symbols.iter().map(|e| self.labels[e].clone()).collect();
-        guards::finiteness_check(&reads, &labels)
+        let reads = symbols.iter().map(|e| self.sources[e].clone()).collect();
+        let labels = symbols.iter().map(|e| self.labels[e].clone()).collect();
+        (reads, labels)
     }
 
     fn function(&self, spec: &FunctionSpec, tail: impl FnOnce(&mut Body) -> TokenStream) -> TokenStream {
@@ -98,13 +104,23 @@ impl Emitter<'_> {
     /// A function of a co-simulation step's hot path, compiled twice: for the x86-64 baseline
     /// and with AVX (three-operand instructions: a fifth fewer of them), chosen at run time.
     /// The same operations in the same order, so the same bits either way; `<name>_baseline`
-    /// is public so that a test can compare them.
+    /// is public so that a test can compare them. The inputs' finiteness check is the public
+    /// function's, before either build: `<name>_unchecked` skips it, for a caller whose inputs
+    /// are finite by construction (an integrator's stages).
     fn dispatched_function(&self, spec: &FunctionSpec, tail: impl FnOnce(&mut Body) -> TokenStream) -> TokenStream {
-        let body = self.body(spec, tail);
+        let body = self.unchecked_body(spec, tail);
         let signature: syn::Signature = syn::parse2(spec.signature.clone()).expect("a function signature");
         let name = &signature.ident;
-        let (baseline, avx, sse2) =
-            (format_ident!("{name}_baseline"), format_ident!("{name}_avx"), format_ident!("{name}_sse2"));
+        let (baseline, avx, sse2, unchecked, non_finite) = (
+            format_ident!("{name}_baseline"),
+            format_ident!("{name}_avx"),
+            format_ident!("{name}_sse2"),
+            format_ident!("{name}_unchecked"),
+            format_ident!("{name}_non_finite"),
+        );
+        let (reads, labels) = self.inputs_read(&spec.roots);
+        let probe = guards::finiteness_probe(&reads);
+        let first_non_finite = guards::first_non_finite(&reads, &labels);
         let arguments: Vec<&syn::Pat> = signature
             .inputs
             .iter()
@@ -114,18 +130,38 @@ impl Emitter<'_> {
             })
             .collect();
         let (inputs, output) = (&signature.inputs, &signature.output);
-        let (baseline_signature, avx_signature, sse2_signature) = (
+        let (baseline_signature, avx_signature, sse2_signature, unchecked_signature) = (
             quote!(fn #baseline(#inputs) #output),
             quote!(fn #avx(#inputs) #output),
             quote!(fn #sse2(#inputs) #output),
+            quote!(fn #unchecked(#inputs) #output),
         );
         let doc = spec.doc;
         // The dispatcher inlines into its callers, which then call a build directly; each
-        // build holds the one copy of the body compiled for it.
+        // build holds the one copy of the body compiled for it. The check's search for the
+        // input to name is cold, out of line.
         quote! {
             #[doc = #doc]
             #[inline]
             pub #signature {
+                let finite_probe = #probe;
+                if finite_probe - finite_probe != 0.0 {
+                    if let Some(variable) = #non_finite(#(#arguments),*) {
+                        return Err(PoseError::NonFinite { variable });
+                    }
+                }
+                #unchecked(#(#arguments),*)
+            }
+
+            #[cold]
+            #[inline(never)]
+            fn #non_finite(#inputs) -> Option<&'static str> {
+                #first_non_finite
+            }
+
+            #[doc(hidden)]
+            #[inline]
+            pub #unchecked_signature {
                 #[cfg(target_arch = "x86_64")]
                 if avx() {
                     // SAFETY: the CPU has AVX.
@@ -151,10 +187,23 @@ impl Emitter<'_> {
         }
     }
 
+    /// The body of `spec` without its inputs' check: its `let`s, then `tail`.
+    fn unchecked_body(&self, spec: &FunctionSpec, tail: impl FnOnce(&mut Body) -> TokenStream) -> TokenStream {
+        self.checked_body(None, spec, tail)
+    }
+
     /// The body of `spec`: its inputs' check, its `let`s, then `tail`.
     fn body(&self, spec: &FunctionSpec, tail: impl FnOnce(&mut Body) -> TokenStream) -> TokenStream {
+        self.checked_body(Some(self.finiteness_check(&spec.roots)), spec, tail)
+    }
+
+    fn checked_body(
+        &self,
+        check: Option<TokenStream>,
+        spec: &FunctionSpec,
+        tail: impl FnOnce(&mut Body) -> TokenStream,
+    ) -> TokenStream {
         let mut body = Body::new(self.graph, &self.sources, &spec.roots, &self.names, &self.guards, self.pairing);
-        let check = self.finiteness_check(&spec.roots);
         let tail = tail(&mut body);
         let lets = &body.tokens;
         quote! {

@@ -498,7 +498,9 @@ impl ElasticModel {
             if sliders_at.0 != tau {
                 // Into place, not through a Result of the whole motion.
                 sliders_at.0 = tau;
-                match psu6_equations::slider_motion(&command_q, &command_q_dot, &start.q_ddot) {
+                // The extrapolated command of finite inputs: finite, or an overflow that the
+                // acceleration's check below reports.
+                match psu6_equations::slider_motion_unchecked(&command_q, &command_q_dot, &start.q_ddot) {
                     Ok(motion) => sliders_at.1 = motion,
                     Err(e) => return Err(command_error(e)),
                 }
@@ -515,7 +517,9 @@ impl ElasticModel {
                 at_end = Some((*y, solution));
                 solution.q_ddot
             } else {
-                psu6_equations::elastic_acceleration(&q, &q_dot, sliders, &load, &platform, &spring)
+                // The parameters and load were checked at the step's start, the state is the
+                // integrator's (a non-finite one gives a non-finite q̈, named below).
+                psu6_equations::elastic_acceleration_unchecked(&q, &q_dot, sliders, &load, &platform, &spring)
                     .map_err(model_error)?
             };
             if !psu6_model::signals::all_finite(&q_ddot) {
