@@ -867,7 +867,7 @@ mod tests {
         assert_eq!(e.name(elastic::SIGNALS - 1).unwrap(), "integrator_tolerance");
         let names: std::collections::HashSet<String> = e.signals().into_iter().map(|s| s.name).collect();
         assert_eq!(names.len(), elastic::SIGNALS, "names are unique");
-        // The FMU's setter takes this range for the inputs of both models.
+        // Both models' inputs are the same range.
         let inputs: Vec<usize> = e.signals().iter().filter(|s| s.role == Role::Input).map(|s| s.index).collect();
         assert_eq!(inputs, rigid::INPUTS.collect::<Vec<_>>());
         assert_eq!(elastic::INPUTS, rigid::INPUTS);

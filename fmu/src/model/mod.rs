@@ -285,25 +285,17 @@ fn write_reals<const N: usize>(
     settable: Settable,
     (inputs_time, time): (&mut f64, f64),
 ) -> Result<(), (u32, AccessError)> {
-    // Both models' inputs are this one range (a test checks the tables): the common case is
-    // one comparison, the rest looked up.
-    let inputs = signals::rigid::INPUTS;
-    let mut input_set = false;
-    let mut written = Ok(());
     for (&vr, &value) in refs.iter().zip(new) {
-        let index = vr as usize;
-        if inputs.contains(&index) {
-            input_set = true;
-        } else if let Err(e) = self::settable(access, vr, settable) {
-            written = Err((vr, e));
-            break;
+        match access.get(vr as usize) {
+            // The common case first: an input (Real, settable in every state).
+            Some(signal) if signal.role == Role::Input => *inputs_time = time,
+            _ => {
+                self::settable(access, vr, settable).map_err(|e| (vr, e))?;
+            }
         }
-        values[index] = value;
+        values[vr as usize] = value;
     }
-    if input_set {
-        *inputs_time = time;
-    }
-    written
+    Ok(())
 }
 
 /// Boolean signal `vr` of a model whose signals are `access`: `reachable` or `within_stroke`.
