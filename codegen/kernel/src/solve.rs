@@ -39,16 +39,7 @@ pub fn solve_transposed<T: Real>(jacobian: &[[T; 6]; 6], b: &[T; 6]) -> Option<(
     // Row i of the augmented matrix [Jᵀ | b].
     let mut rows: [[T; 7]; 6] =
         core::array::from_fn(|i| core::array::from_fn(|j| if j < 6 { jacobian[j][i] } else { b[i] }));
-    // One call per column with the column as a constant, so that every index is known at compile
-    // time and the matrix lives in registers (a loop over columns is too large to unroll).
-    let inverse_pivots = [
-        eliminate::<T, 0, 7>(&mut rows),
-        eliminate::<T, 1, 7>(&mut rows),
-        eliminate::<T, 2, 7>(&mut rows),
-        eliminate::<T, 3, 7>(&mut rows),
-        eliminate::<T, 4, 7>(&mut rows),
-        eliminate::<T, 5, 7>(&mut rows),
-    ];
+    let inverse_pivots = eliminate_columns(&mut rows);
     let mut x = [T::from_f64(0.0); 6];
     substitute::<T, 5>(&rows, &inverse_pivots, &mut x);
     substitute::<T, 4>(&rows, &inverse_pivots, &mut x);
@@ -74,14 +65,7 @@ pub fn solve_transposed<T: Real>(jacobian: &[[T; 6]; 6], b: &[T; 6]) -> Option<(
 pub fn inverse_transposed(jacobian: &[[f64; 6]; 6]) -> Option<[[f64; 6]; 6]> {
     let mut rows: [[f64; 12]; 6] =
         core::array::from_fn(|i| core::array::from_fn(|j| if j < 6 { jacobian[j][i] } else { f64::from(j - 6 == i) }));
-    let inverse_pivots = [
-        eliminate::<f64, 0, 12>(&mut rows),
-        eliminate::<f64, 1, 12>(&mut rows),
-        eliminate::<f64, 2, 12>(&mut rows),
-        eliminate::<f64, 3, 12>(&mut rows),
-        eliminate::<f64, 4, 12>(&mut rows),
-        eliminate::<f64, 5, 12>(&mut rows),
-    ];
+    let inverse_pivots = eliminate_columns(&mut rows);
     let mut x = [[0.0; 6]; 6];
     substitute_rows::<5>(&rows, &inverse_pivots, &mut x);
     substitute_rows::<4>(&rows, &inverse_pivots, &mut x);
@@ -105,6 +89,21 @@ fn substitute_rows<const K: usize>(rows: &[[f64; 12]; 6], inverse_pivots: &[f64;
         }
     }
     x[K] = sum.map(|v| v * inverse_pivots[K]);
+}
+
+/// Gaussian elimination of the six columns, one call per column with the column as a constant,
+/// so that every index is known at compile time and the matrix lives in registers (a loop over
+/// columns is too large to unroll). Returns the inverse pivots.
+#[inline(always)]
+fn eliminate_columns<T: Real, const W: usize>(rows: &mut [[T; W]; 6]) -> [T; 6] {
+    [
+        eliminate::<T, 0, W>(rows),
+        eliminate::<T, 1, W>(rows),
+        eliminate::<T, 2, W>(rows),
+        eliminate::<T, 3, W>(rows),
+        eliminate::<T, 4, W>(rows),
+        eliminate::<T, 5, W>(rows),
+    ]
 }
 
 /// Column `K`: the largest remaining entry to the pivot row `K`, then eliminated from the rows
