@@ -47,14 +47,10 @@ pub fn solve_transposed<T: Real>(jacobian: &[[T; 6]; 6], b: &[T; 6]) -> Option<(
     substitute::<T, 2>(&rows, &inverse_pivots, &mut x);
     substitute::<T, 1>(&rows, &inverse_pivots, &mut x);
     substitute::<T, 0>(&rows, &inverse_pivots, &mut x);
-    let magnitude = |k: usize| rows[k][k].abs();
-    // A balanced tree: three levels instead of a chain of five.
-    let largest =
-        magnitude(0).max(magnitude(1).max(magnitude(2))).max(magnitude(3).max(magnitude(4).max(magnitude(5))));
-    let tolerance = T::from_f64(1e-12) * largest;
-    if !(0..6).all(|k| magnitude(k) > tolerance) {
+    if !regular(&rows) {
         return None;
     }
+    let magnitude = |k: usize| rows[k][k].abs();
     let determinant = (magnitude(0) * magnitude(1)) * (magnitude(2) * magnitude(3)) * (magnitude(4) * magnitude(5));
     Some((x, determinant))
 }
@@ -73,10 +69,19 @@ pub fn inverse_transposed(jacobian: &[[f64; 6]; 6]) -> Option<[[f64; 6]; 6]> {
     substitute_rows::<2>(&rows, &inverse_pivots, &mut x);
     substitute_rows::<1>(&rows, &inverse_pivots, &mut x);
     substitute_rows::<0>(&rows, &inverse_pivots, &mut x);
+    (regular(&rows) && x.as_flattened().iter().all(|v| v.is_finite())).then_some(x)
+}
+
+/// Whether the eliminated matrix is regular: every pivot above 1e-12 of the largest (false for
+/// NaN).
+#[inline(always)]
+fn regular<T: Real, const W: usize>(rows: &[[T; W]; 6]) -> bool {
     let magnitude = |k: usize| rows[k][k].abs();
-    let largest = (0..6).fold(0.0, |largest, k| magnitude(k).max(largest));
-    let regular = (0..6).all(|k| magnitude(k) > 1e-12 * largest);
-    (regular && x.as_flattened().iter().all(|v| v.is_finite())).then_some(x)
+    // A balanced tree: three levels instead of a chain of five.
+    let largest =
+        magnitude(0).max(magnitude(1).max(magnitude(2))).max(magnitude(3).max(magnitude(4).max(magnitude(5))));
+    let tolerance = T::from_f64(1e-12) * largest;
+    (0..6).all(|k| magnitude(k) > tolerance)
 }
 
 /// Row `K` of the solution of U·X = (the eliminated right-hand sides), the later rows known.
