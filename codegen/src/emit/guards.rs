@@ -70,24 +70,23 @@ impl Guard {
 /// The finiteness check of the inputs `reads` (labelled as users know them): one branch on the
 /// hot path.
 pub fn finiteness_check(reads: &[TokenStream], labels: &[String]) -> TokenStream {
-    let probe = finiteness_probe(reads);
-    let variable = first_non_finite(reads, labels);
+    finiteness_check_naming(reads, first_non_finite(reads, labels))
+}
+
+/// The finiteness check of `reads` with `variable`, an `Option<&str>` expression, naming the
+/// first non-finite one where the probe trips. The sum of finite values is finite or overflows
+/// to ±∞, a non-finite value makes it ±∞ or NaN, so sum − sum ≠ 0 catches every non-finite
+/// input with one compare (and, rarely, an overflowing sum, which `variable` lets through).
+pub fn finiteness_check_naming(reads: &[TokenStream], variable: TokenStream) -> TokenStream {
+    let probe = balanced(reads, &|a, b, single| if single { quote!(#a + #b) } else { quote!(#a + (#b)) });
     quote! {
         let finite_probe = #probe;
         if finite_probe - finite_probe != 0.0 {
-            let variable = #variable;
-            if let Some(variable) = variable {
+            if let Some(variable) = #variable {
                 return Err(PoseError::NonFinite { variable });
             }
         }
     }
-}
-
-/// The sum of `reads`, as a balanced tree: the sum of finite values is finite or overflows to
-/// ±∞, a non-finite value makes it ±∞ or NaN, so sum − sum ≠ 0 catches every non-finite input
-/// with one compare (and, rarely, an overflowing sum, which [`first_non_finite`] lets through).
-pub fn finiteness_probe(reads: &[TokenStream]) -> TokenStream {
-    balanced(reads, &|a, b, single| if single { quote!(#a + #b) } else { quote!(#a + (#b)) })
 }
 
 /// `Some(label)` of the first of `reads` that is not finite, or None.

@@ -119,7 +119,6 @@ impl Emitter<'_> {
             format_ident!("{name}_non_finite"),
         );
         let (reads, labels) = self.inputs_read(&spec.roots);
-        let probe = guards::finiteness_probe(&reads);
         let first_non_finite = guards::first_non_finite(&reads, &labels);
         let arguments: Vec<&syn::Pat> = signature
             .inputs
@@ -136,6 +135,7 @@ impl Emitter<'_> {
             quote!(fn #sse2(#inputs) #output),
             quote!(fn #unchecked(#inputs) #output),
         );
+        let check = guards::finiteness_check_naming(&reads, quote!(#non_finite(#(#arguments),*)));
         let doc = spec.doc;
         // The dispatcher inlines into its callers, which then call a build directly; each
         // build holds the one copy of the body compiled for it. The check's search for the
@@ -144,12 +144,7 @@ impl Emitter<'_> {
             #[doc = #doc]
             #[inline]
             pub #signature {
-                let finite_probe = #probe;
-                if finite_probe - finite_probe != 0.0 {
-                    if let Some(variable) = #non_finite(#(#arguments),*) {
-                        return Err(PoseError::NonFinite { variable });
-                    }
-                }
+                #check
                 #unchecked(#(#arguments),*)
             }
 
@@ -189,15 +184,15 @@ impl Emitter<'_> {
 
     /// The body of `spec` without its inputs' check: its `let`s, then `tail`.
     fn unchecked_body(&self, spec: &FunctionSpec, tail: impl FnOnce(&mut Body) -> TokenStream) -> TokenStream {
-        self.checked_body(None, spec, tail)
+        self.body_with_check(None, spec, tail)
     }
 
     /// The body of `spec`: its inputs' check, its `let`s, then `tail`.
     fn body(&self, spec: &FunctionSpec, tail: impl FnOnce(&mut Body) -> TokenStream) -> TokenStream {
-        self.checked_body(Some(self.finiteness_check(&spec.roots)), spec, tail)
+        self.body_with_check(Some(self.finiteness_check(&spec.roots)), spec, tail)
     }
 
-    fn checked_body(
+    fn body_with_check(
         &self,
         check: Option<TokenStream>,
         spec: &FunctionSpec,
