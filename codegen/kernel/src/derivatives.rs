@@ -1,6 +1,6 @@
 //! The rigid model's derivatives with respect to its 24 inputs, completed from what the
 //! generated code derives symbolically: the slider motion's, J's and Q's. The forces follow
-//! from Jᵀ·F = Q by the implicit function theorem, ∂F = J⁻ᵀ·(∂Q − ∂Jᵀ·F), with J factorised
+//! from Jᵀ·F = Q by the implicit function theorem, ∂F = J⁻ᵀ·(∂Q − ∂Jᵀ·F), with J⁻ᵀ formed
 //! once for all 25 right-hand sides.
 
 /// ∂/∂u of the rigid results, u the pose, rate, acceleration and load inputs in signal order.
@@ -18,7 +18,8 @@ pub struct Derivatives {
 
 impl Derivatives {
     /// From J, Q and their derivatives (`generalized_force_derivatives[i][u]` = ∂Q_i/∂u);
-    /// None if J is singular.
+    /// None if J is singular. Inlined, so that the generated arrays are built in place.
+    #[inline]
     pub fn new(
         jacobian: [[f64; 6]; 6],
         generalized_force: [f64; 6],
@@ -26,90 +27,34 @@ impl Derivatives {
         jacobian_derivatives: [[[f64; 6]; 6]; 6],
         generalized_force_derivatives: [[f64; 24]; 6],
     ) -> Option<Derivatives> {
-        let lu = TransposedLu::new(&jacobian)?;
-        let forces = lu.solve(&generalized_force);
+        // One straight-line inverse serves all 25 right-hand sides: a product each, no solve.
+        let inverse = crate::solve::inverse_transposed(&jacobian)?;
+        let columns: [[f64; 6]; 6] = core::array::from_fn(|c| core::array::from_fn(|r| inverse[r][c]));
+        let forces = combination(&columns, &generalized_force);
         let force_derivatives = core::array::from_fn(|u| {
             let mut rhs: [f64; 6] = core::array::from_fn(|i| generalized_force_derivatives[i][u]);
             if u < 6 {
-                let dj = &jacobian_derivatives[u];
-                for (j, r) in rhs.iter_mut().enumerate() {
-                    *r -= (0..6).fold(0.0, |sum, i| sum + dj[i][j] * forces[i]);
+                let through_jacobian = combination(&jacobian_derivatives[u], &forces);
+                for (r, t) in rhs.iter_mut().zip(through_jacobian) {
+                    *r -= t;
                 }
             }
-            lu.solve(&rhs)
+            combination(&columns, &rhs)
         });
         Some(Derivatives { jacobian, jacobian_derivatives, motion, forces, force_derivatives })
     }
 }
 
-/// P·Jᵀ = L·U with partial pivoting, for many solves of Jᵀ·x = b.
-struct TransposedLu {
-    /// L below the diagonal (unit diagonal implied), U on and above it.
-    lu: [[f64; 6]; 6],
-    inverse_pivots: [f64; 6],
-    /// Row k of P·Jᵀ is row `rows[k]` of Jᵀ.
-    rows: [usize; 6],
-}
-
-impl TransposedLu {
-    fn new(jacobian: &[[f64; 6]; 6]) -> Option<TransposedLu> {
-        let mut lu: [[f64; 6]; 6] = core::array::from_fn(|r| core::array::from_fn(|c| jacobian[c][r]));
-        let mut rows: [usize; 6] = core::array::from_fn(|k| k);
-        let mut inverse_pivots = [0.0; 6];
-        let largest = lu.as_flattened().iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for k in 0..6 {
-            let pivot = (k + 1..6).fold(k, |best, r| if lu[r][k].abs() > lu[best][k].abs() { r } else { best });
-            lu.swap(k, pivot);
-            rows.swap(k, pivot);
-            // Singular: a pivot at most 1e-12 of J's largest entry (NaN fails the test too).
-            if lu[k][k].abs().partial_cmp(&(1e-12 * largest)) != Some(core::cmp::Ordering::Greater) {
-                return None;
-            }
-            inverse_pivots[k] = 1.0 / lu[k][k];
-            let pivot_row = lu[k];
-            for row in lu.iter_mut().skip(k + 1) {
-                let factor = row[k] * inverse_pivots[k];
-                row[k] = factor;
-                for c in k + 1..6 {
-                    row[c] -= factor * pivot_row[c];
-                }
-            }
+/// Σ_k weights_k·vectors_k, summed in k's order: whole rows at a time, which vectorize.
+#[inline(always)]
+fn combination(vectors: &[[f64; 6]; 6], weights: &[f64; 6]) -> [f64; 6] {
+    let mut sum = [0.0; 6];
+    for (vector, &weight) in vectors.iter().zip(weights) {
+        for (s, v) in sum.iter_mut().zip(vector) {
+            *s += v * weight;
         }
-        Some(TransposedLu { lu, inverse_pivots, rows })
     }
-
-    fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
-        let mut x: [f64; 6] = core::array::from_fn(|k| b[self.rows[k]]);
-        for r in 1..6 {
-            x[r] -= (0..r).fold(0.0, |sum, c| sum + self.lu[r][c] * x[c]);
-        }
-        for r in (0..6).rev() {
-            let known = (r + 1..6).fold(0.0, |sum, c| sum + self.lu[r][c] * x[c]);
-            x[r] = (x[r] - known) * self.inverse_pivots[r];
-        }
-        x
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::TransposedLu;
-
-    #[test]
-    fn solves_like_the_forces_solve() {
-        let j: [[f64; 6]; 6] = core::array::from_fn(|i| {
-            core::array::from_fn(|k| if k == (i + 1) % 6 { 2.0 + i as f64 } else { 0.1 * (i + k) as f64 })
-        });
-        let b = [1.0, -2.0, 3.0, -4.0, 5.0, -6.0];
-        let (expected, _) = crate::solve_transposed(&j, &b).unwrap();
-        let got = TransposedLu::new(&j).unwrap().solve(&b);
-        for (g, e) in got.iter().zip(expected) {
-            assert!((g - e).abs() < 1e-13 * e.abs().max(1.0), "{got:?} {expected:?}");
-        }
-        let mut singular = j;
-        singular[5] = singular[4];
-        assert!(TransposedLu::new(&singular).is_none());
-    }
+    sum
 }
 
 /// ∂/∂ of the elastic results with respect to the knowns of `elastic_evaluate` (q, q̇, the

@@ -412,23 +412,36 @@ fn contract<const COLUMNS: usize>(
             let column = column(known);
             *out = unknowns.iter().zip(seed).map(|(&unknown, s)| matrix[row(unknown)][column] * s).sum();
         }
-    } else {
+        return;
+    }
+    // A column at a time: an importer builds a Jacobian from calls with one known each.
+    let mut terms = knowns.iter().zip(seed);
+    let Some((&known, &s)) = terms.next() else {
+        sensitivity.fill(0.0);
+        return;
+    };
+    let first = column(known);
+    for (out, &unknown) in sensitivity.iter_mut().zip(unknowns) {
+        *out = matrix[row(unknown)][first] * s;
+    }
+    for (&known, &s) in terms {
+        let column = column(known);
         for (out, &unknown) in sensitivity.iter_mut().zip(unknowns) {
-            let row = &matrix[row(unknown)];
-            *out = knowns.iter().zip(seed).map(|(&known, s)| row[column(known)] * s).sum();
+            *out += matrix[row(unknown)][column] * s;
         }
     }
 }
 
 /// The first of `refs` that `table` has no row or column for (`NONE`), named.
 fn unknown_reference(table: &[u8], refs: &[u32], names: &Table, what: &str) -> Result<(), String> {
-    match refs.iter().find(|&&vr| table.get(vr as usize).is_none_or(|&v| v == NONE)) {
-        None => Ok(()),
-        Some(&vr) => {
-            let name = names.name(vr as usize).map_or_else(|| format!("value reference {vr}"), |n| format!("`{n}`"));
-            Err(format!("{name} is not {what}"))
-        }
+    // Without a branch per reference: the usual call names only valid ones.
+    let valid = refs.iter().fold(true, |valid, &vr| valid & (table.get(vr as usize).copied().unwrap_or(NONE) != NONE));
+    if valid {
+        return Ok(());
     }
+    let vr = *refs.iter().find(|&&vr| table.get(vr as usize).is_none_or(|&v| v == NONE)).expect("one is invalid");
+    let name = names.name(vr as usize).map_or_else(|| format!("value reference {vr}"), |n| format!("`{n}`"));
+    Err(format!("{name} is not {what}"))
 }
 
 /// No row or column in a derivative table.
