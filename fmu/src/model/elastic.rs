@@ -129,7 +129,7 @@ const ROW_GROUPS: [Key; 8] = [
 ];
 
 /// Per value reference, its row (unknowns) or column (knowns) in [`ElasticOutputDerivatives`].
-const DERIVATIVE_ROWS: [u8; elastic::SIGNALS] = {
+const DERIVATIVE_ROWS: super::Places<{ elastic::SIGNALS + 1 }> = super::Places::new({
     let mut rows = [super::NONE; elastic::SIGNALS];
     let mut g = 0;
     while g < ROW_GROUPS.len() {
@@ -142,8 +142,8 @@ const DERIVATIVE_ROWS: [u8; elastic::SIGNALS] = {
         g += 1;
     }
     rows
-};
-const DERIVATIVE_COLUMNS: [u8; elastic::SIGNALS] = {
+});
+const DERIVATIVE_COLUMNS: super::Places<{ elastic::SIGNALS + 1 }> = super::Places::new({
     let mut columns = [super::NONE; elastic::SIGNALS];
     let mut k = 0;
     while k < 12 {
@@ -156,7 +156,7 @@ const DERIVATIVE_COLUMNS: [u8; elastic::SIGNALS] = {
         k += 1;
     }
     columns
-};
+});
 
 /// ∂(q̈, F, N, L, pose error, natural frequencies, q̇, q)/∂(states, inputs) of the elastic FMU.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -733,7 +733,7 @@ mod tests {
 
     /// The unknowns, by value reference: what the derivative tables give rows to.
     fn unknowns() -> Vec<u32> {
-        (0..elastic::SIGNALS as u32).filter(|&vr| DERIVATIVE_ROWS[vr as usize] != super::super::NONE).collect()
+        (0..elastic::SIGNALS as u32).filter(|&vr| DERIVATIVE_ROWS.of(vr) != super::super::NONE).collect()
     }
 
     fn knowns() -> Vec<u32> {

@@ -398,15 +398,15 @@ fn extrapolated(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6], lead: f64) ->
 
 /// `sensitivity` = ∂unknowns/∂knowns · `seed` (or with `adjoint` its transpose applied), from
 /// `matrix` and the rows and columns of value references.
-fn contract<const COLUMNS: usize>(
+fn contract<const COLUMNS: usize, const N: usize>(
     matrix: &[[f64; COLUMNS]],
-    (rows, columns): (&[u8], &[u8]),
+    (rows, columns): (&Places<N>, &Places<N>),
     (unknowns, knowns): (&[u32], &[u32]),
     (seed, sensitivity): (&[f64], &mut [f64]),
     adjoint: bool,
 ) {
-    let row = |vr: u32| rows[vr as usize] as usize;
-    let column = |vr: u32| columns[vr as usize] as usize;
+    let row = |vr: u32| rows.of(vr) as usize;
+    let column = |vr: u32| columns.of(vr) as usize;
     if adjoint {
         for (out, &known) in sensitivity.iter_mut().zip(knowns) {
             let column = column(known);
@@ -432,14 +432,42 @@ fn contract<const COLUMNS: usize>(
     }
 }
 
-/// The first of `refs` that `table` has no row or column for (`NONE`), named.
-fn unknown_reference(table: &[u8], refs: &[u32], names: &Table, what: &str) -> Result<(), String> {
+/// Per value reference, its row or column in a derivative table, or `NONE`. The last entry,
+/// one past the last reference, is `NONE` and answers for every larger one: a lookup is a
+/// load, with no branch.
+struct Places<const N: usize>([u8; N]);
+
+impl<const N: usize> Places<N> {
+    /// `rows_or_columns[vr]` for each value reference, the rest `NONE`.
+    const fn new<const SIGNALS: usize>(rows_or_columns: [u8; SIGNALS]) -> Places<N> {
+        assert!(N == SIGNALS + 1);
+        let mut places = [NONE; N];
+        let mut vr = 0;
+        while vr < SIGNALS {
+            places[vr] = rows_or_columns[vr];
+            vr += 1;
+        }
+        Places(places)
+    }
+
+    #[inline(always)]
+    fn of(&self, vr: u32) -> u8 {
+        self.0[(vr as usize).min(N - 1)]
+    }
+}
+
+/// The first of `refs` that `places` has no row or column for (`NONE`), named.
+fn unknown_reference<const N: usize>(
+    places: &Places<N>,
+    refs: &[u32],
+    names: &Table,
+    what: &str,
+) -> Result<(), String> {
     // Without a branch per reference: the usual call names only valid ones.
-    let valid = refs.iter().fold(true, |valid, &vr| valid & (table.get(vr as usize).copied().unwrap_or(NONE) != NONE));
-    if valid {
+    if refs.iter().fold(true, |valid, &vr| valid & (places.of(vr) != NONE)) {
         return Ok(());
     }
-    let vr = *refs.iter().find(|&&vr| table.get(vr as usize).is_none_or(|&v| v == NONE)).expect("one is invalid");
+    let vr = *refs.iter().find(|&&vr| places.of(vr) == NONE).expect("one is invalid");
     let name = names.name(vr as usize).map_or_else(|| format!("value reference {vr}"), |n| format!("`{n}`"));
     Err(format!("{name} is not {what}"))
 }

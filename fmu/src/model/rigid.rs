@@ -4,7 +4,7 @@
 
 use super::{
     boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers, real_signal, state_body,
-    state_header, track_stroke, AccessError, Settable, NONE,
+    state_header, track_stroke, AccessError, Places, Settable, NONE,
 };
 use nalgebra::Matrix6;
 use psu6_equations::kernel::condition;
@@ -127,7 +127,7 @@ const _: () = {
 
 /// Per value reference, its row in [`OutputDerivatives`] (outputs) or its column (inputs);
 /// `NONE` for the others. Tables, so that a directional derivative's lookups cost an index.
-const ROWS: [u8; rigid::SIGNALS] = {
+const ROWS: Places<{ rigid::SIGNALS + 1 }> = Places::new({
     let sliders = TABLE.range(Key::SliderPosition).start..TABLE.range(Key::SliderForce).end;
     let mut rows = [NONE; rigid::SIGNALS];
     let mut vr = sliders.start;
@@ -137,8 +137,8 @@ const ROWS: [u8; rigid::SIGNALS] = {
     }
     rows[rigid::JACOBIAN_CONDITION] = 24;
     rows
-};
-const COLUMNS: [u8; rigid::SIGNALS] = {
+});
+const COLUMNS: Places<{ rigid::SIGNALS + 1 }> = Places::new({
     let mut columns = [NONE; rigid::SIGNALS];
     let mut vr = rigid::INPUTS.start;
     while vr < rigid::INPUTS.end {
@@ -146,7 +146,17 @@ const COLUMNS: [u8; rigid::SIGNALS] = {
         vr += 1;
     }
     columns
-};
+});
+
+/// Why output `name` is not finite: a non-finite platform value, which the checked evaluation
+/// names, or inputs so large that the results overflow.
+#[cold]
+fn non_finite_output(name: &str, a: &Arguments) -> String {
+    match psu6_equations::evaluate(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform) {
+        Err(e) => describe(&e),
+        Ok(_) => format!("output {name} overflowed: the inputs are too large"),
+    }
+}
 
 /// The exact 2-norm condition number: the kernel's certified method, or an SVD where it finds
 /// no certificate (a Jacobian too near singular for its inverse to be trusted).
@@ -197,7 +207,9 @@ impl RigidModel {
         self.reachable = false;
         check_inputs(&TABLE, &self.values)?;
         let a = self.arguments();
-        let result = psu6_equations::evaluate(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform);
+        // Unchecked: the inputs were checked just above, the platform when initialization ended
+        // (a non-finite one set before then shows as a non-finite output, named below).
+        let result = psu6_equations::evaluate_unchecked(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform);
         let Solution { s, s_dot, s_ddot, jacobian, determinant, forces } = match &result {
             Ok(solution) => solution,
             Err(e) => return Err(describe(e)),
@@ -216,7 +228,7 @@ impl RigidModel {
         // Finite inputs can still overflow (rates of 1e200, say): never report that as valid.
         let groups: [(Key, &[f64]); 4] = std::array::from_fn(|i| (OUTPUTS[i], &outputs[i][..]));
         if let Some((name, _)) = TABLE.first_non_finite(&groups) {
-            return Err(format!("output {name} overflowed: the inputs are too large"));
+            return Err(non_finite_output(&name, &a));
         }
         for (key, group) in OUTPUTS.iter().zip(outputs) {
             TABLE.write(&mut self.values, *key, group);
@@ -402,6 +414,22 @@ mod tests {
         let mut below = at(&home, Some(kappa * 0.999));
         let message = below.update().unwrap_err();
         assert!(message.contains("exceeds max_jacobian_condition") && !below.reachable(), "{message}");
+    }
+
+    /// Before initialization ends a platform value may be anything: the evaluation, which checks
+    /// only the inputs, still names it, and tells it from inputs that overflow the results.
+    #[test]
+    fn a_non_finite_platform_value_or_an_overflow_is_named() {
+        let mass = rigid::PLATFORM_PARAMETERS.start as u32;
+        let mut model = at(&psu6_model::Motion::default(), None);
+        model.set_reals(&[mass], &[f64::NAN], Settable::InputsAndParameters).unwrap();
+        let message = model.update().unwrap_err();
+        assert!(message.contains("platform_mass is not finite"), "{message}");
+        let mut model = at(&psu6_model::Motion::default(), None);
+        let moment = rigid::TABLE.range(Key::Load).end as u32 - 1;
+        model.set_reals(&[moment], &[1.7e308], Settable::Inputs).unwrap();
+        let message = model.update().unwrap_err();
+        assert!(message.contains("overflowed"), "{message}");
     }
 
     /// The 25 Real outputs at the model's current inputs and time.
