@@ -6,9 +6,10 @@
 //! matrix within a few ε of the original), finds the largest eigenvalue by Laguerre's method
 //! from above (monotone and cubic for a polynomial with real roots), and proves it to
 //! [`CERTIFIED`] by two Sturm counts. [`condition_number_with_vectors`] also needs the singular
-//! vectors and uses powers of each matrix (A⁴ by two squarings, then products with a vector)
-//! with a Rayleigh quotient ρ ≤ λ_max, proven by an LDLᵀ factorisation of ρ·(1 + δ)·I − A with
-//! positive pivots. Without a proof the caller falls back to an SVD.
+//! vectors: from the proven eigenvalue, a few steps of inverse iteration on the tridiagonal
+//! matrix with a shift just above it (σ·I − T is then positive definite: LDLᵀ, no pivoting),
+//! carried back to the matrix by the reflections. Without a proof the caller falls
+//! back to an SVD.
 
 use crate::solve::inverse_transposed;
 
@@ -17,9 +18,16 @@ type Matrix = [[f64; 6]; 6];
 /// The relative accuracy each largest eigenvalue is proven to.
 pub const CERTIFIED: f64 = 1e-13;
 
-/// Products with a vector before giving up: A⁴ raised to the 24th power separates top
-/// eigenvalues as close as λ₂/λ₁ ≈ 0.85.
-const PRODUCTS: usize = 24;
+/// How far below the largest eigenvalue the second must be, relative, for its vector (and so
+/// the condition number's derivative) to be determined.
+const SEPARATION: f64 = 1e-6;
+
+/// The residual, relative to the eigenvalue, that an eigenvector must meet.
+const RESIDUAL: f64 = 1e-11;
+
+/// Inverse iteration steps: each gains at least SEPARATION/(2·CERTIFIED) = 5·10⁶ on the other
+/// eigenvectors, so three leave them below 1e-12 from a start as poor as 10⁻⁸ along the top one.
+const INVERSE_STEPS: usize = 3;
 
 /// Laguerre steps before giving up: a simple top eigenvalue takes a handful, a double one
 /// gains a factor of about 3.5 a step.
@@ -31,48 +39,36 @@ const LAGUERRE_STEPS: usize = 40;
 pub fn condition_number(j: &Matrix) -> Option<f64> {
     let inverse_transposed = inverse_transposed(j)?;
     // λ_max of JᵀJ and of J⁻¹J⁻ᵀ side by side: their latencies overlap.
-    let [largest, inverse_largest] = largest_eigenvalues([gram(j), gram(&inverse_transposed)])?;
+    let [largest, inverse_largest] = largest_eigenvalues([gram(j), gram(&inverse_transposed)], &mut ())?;
+    condition_from(largest, inverse_largest)
+}
+
+/// κ = √(λ_max(JᵀJ)·λ_max(J⁻¹J⁻ᵀ)), None where J⁻¹'s own rounding (16ε·κ) reaches 1.
+#[inline(always)]
+fn condition_from(largest: f64, inverse_largest: f64) -> Option<f64> {
     Some((largest * inverse_largest).sqrt()).filter(|c| 16.0 * f64::EPSILON * c < 1.0)
 }
 
 /// [`condition_number`] with the unit right singular vectors v of σ_max and σ_min, for the
-/// derivative dκ/κ = (J·v_max)ᵀ·dJ·v_max/σ_max² − (J·v_min)ᵀ·dJ·v_min/σ_min² (where both are
-/// simple singular values). The vectors get a few more products after the proof: the
-/// eigenvalue is proven to 1e-13, its vector (whose error enters the derivative to first
-/// order) to about 1e-11.
+/// derivative dκ/κ = (J·v_max)ᵀ·dJ·v_max/σ_max² − (J·v_min)ᵀ·dJ·v_min/σ_min²: the top
+/// eigenvectors of JᵀJ and of J⁻¹J⁻ᵀ = (JᵀJ)⁻¹. None also where either top eigenvalue is not
+/// [`SEPARATION`] above the next: there the vector, and the derivative, are not determined.
 pub fn condition_number_with_vectors(j: &Matrix) -> Option<(f64, [f64; 6], [f64; 6])> {
     let inverse_transposed = inverse_transposed(j)?;
-    // Both iterations advance side by side: their latencies overlap.
-    let mut largest = PowerIteration::new(gram(j));
-    let mut smallest_inverse = PowerIteration::new(gram(&inverse_transposed));
-    for _ in 0..PRODUCTS {
-        if largest.proven.is_none() {
-            largest.advance(CERTIFIED);
-        }
-        if smallest_inverse.proven.is_none() {
-            // J⁻¹ is accurate to about 16ε·κ, which may split eigenvalues that are equal.
-            let condition = (largest.estimate * smallest_inverse.estimate).sqrt();
-            smallest_inverse.advance(CERTIFIED + 16.0 * f64::EPSILON * condition);
-        }
-        if let (Some(largest_value), Some(inverse_value)) = (largest.proven, smallest_inverse.proven) {
-            let condition = (largest_value * inverse_value).sqrt();
-            if !condition.is_finite() {
-                return None;
-            }
-            for _ in 0..4 {
-                largest.refine();
-                smallest_inverse.refine();
-            }
-            return Some((condition, largest.unit_vector(), smallest_inverse.unit_vector()));
-        }
+    let mut reduction = Reduction::default();
+    let [largest, inverse_largest] = largest_eigenvalues([gram(j), gram(&inverse_transposed)], &mut reduction)?;
+    let condition = condition_from(largest, inverse_largest)?;
+    if !reduction.separated() {
+        return None;
     }
-    None
+    let [top, bottom] = [0, 1].map(|l| reduction.top_eigenvector(l));
+    Some((condition, top?, bottom?))
 }
 
 /// λ_max of each symmetric positive semidefinite matrix, proven to [`CERTIFIED`]; None
-/// without a proof or for a non-finite matrix.
+/// without a proof or for a non-finite matrix. `reduced` gets what the eigenvectors need.
 #[inline(always)]
-fn largest_eigenvalues(matrices: [Matrix; 2]) -> Option<[f64; 2]> {
+fn largest_eigenvalues(matrices: [Matrix; 2], reduced: &mut impl Reduced) -> Option<[f64; 2]> {
     let trace = matrices.map(|a| (0..6).fold(0.0, |sum, i| sum + a[i][i]));
     if !trace.iter().all(|t| *t > 0.0 && t.is_finite()) {
         return None;
@@ -87,7 +83,7 @@ fn largest_eigenvalues(matrices: [Matrix; 2]) -> Option<[f64; 2]> {
             }
         }
     }
-    let tridiagonal = tridiagonal(lanes);
+    let tridiagonal = tridiagonal(lanes, reduced);
     // Laguerre converges cubically: after a step of 1e-5 the estimate is good to about 1e-15
     // and usually proven; if not, the steps go on until they stop shrinking.
     let mut estimate = samuelson_bound(&tridiagonal);
@@ -101,6 +97,7 @@ fn largest_eigenvalues(matrices: [Matrix; 2]) -> Option<[f64; 2]> {
                 && !all_below(&diagonal, &squares, x * (1.0 - CERTIFIED))
         });
         if proven {
+            reduced.record_spectrum(&tridiagonal, estimate);
             return Some([estimate[0] * trace[0], estimate[1] * trace[1]]);
         }
     }
@@ -113,18 +110,132 @@ struct Tridiagonal {
     squares: [[f64; 2]; 5],
 }
 
+/// What the eigenvectors need of the reduction: each lane's reflections H_K = I − β·v·vᵀ as
+/// (v, β), `[K][lane]` (T = H₃H₂H₁H₀·A·H₀H₁H₂H₃), T's off-diagonal itself (its signs matter),
+/// and once proven T with its largest eigenvalues.
+#[derive(Default)]
+struct Reduction {
+    reflections: [[([f64; 6], f64); 2]; 4],
+    off_diagonal: [[f64; 2]; 5],
+    diagonal: [[f64; 2]; 6],
+    squares: [[f64; 2]; 5],
+    /// λ_max of each lane of T (a fraction of the original matrix's trace).
+    largest: [f64; 2],
+}
+
+/// Where the reduction hands its pieces: kept for the eigenvectors ([`Reduction`]), dropped
+/// for the eigenvalues alone (`()`, and then nothing is stored).
+trait Reduced {
+    fn record(&mut self, k: usize, lane: usize, reflection: ([f64; 6], f64), off_diagonal: f64);
+    fn record_last(&mut self, off_diagonal: [f64; 2]);
+    fn record_spectrum(&mut self, t: &Tridiagonal, largest: [f64; 2]);
+}
+
+impl Reduced for () {
+    #[inline(always)]
+    fn record(&mut self, _: usize, _: usize, _: ([f64; 6], f64), _: f64) {}
+    #[inline(always)]
+    fn record_last(&mut self, _: [f64; 2]) {}
+    #[inline(always)]
+    fn record_spectrum(&mut self, _: &Tridiagonal, _: [f64; 2]) {}
+}
+
+impl Reduced for Reduction {
+    #[inline(always)]
+    fn record(&mut self, k: usize, lane: usize, reflection: ([f64; 6], f64), off_diagonal: f64) {
+        self.reflections[k][lane] = reflection;
+        self.off_diagonal[k][lane] = off_diagonal;
+    }
+    #[inline(always)]
+    fn record_last(&mut self, off_diagonal: [f64; 2]) {
+        self.off_diagonal[4] = off_diagonal;
+    }
+    #[inline(always)]
+    fn record_spectrum(&mut self, t: &Tridiagonal, largest: [f64; 2]) {
+        (self.diagonal, self.squares, self.largest) = (t.diagonal, t.squares, largest);
+    }
+}
+
+impl Reduction {
+    #[inline(always)]
+    fn lane(&self, l: usize) -> ([f64; 6], [f64; 5]) {
+        (self.diagonal.map(|d| d[l]), self.squares.map(|b| b[l]))
+    }
+
+    /// Whether each lane's largest eigenvalue is the only one above [`SEPARATION`] below it.
+    #[inline(always)]
+    fn separated(&self) -> bool {
+        (0..2).all(|l| {
+            let (diagonal, squares) = self.lane(l);
+            eigenvalues_above(&diagonal, &squares, self.largest[l] * (1.0 - SEPARATION)) == 1
+        })
+    }
+
+    /// The unit eigenvector of lane `l`'s matrix A for its largest eigenvalue λ: inverse
+    /// iteration on T with the shift σ = λ·(1 + 2·CERTIFIED), above every eigenvalue, so that
+    /// σ·I − T = L·D·Lᵀ needs no pivoting, then the reflections back to A. None unless the
+    /// residual |T·y − λ·y| is at most [`RESIDUAL`]·λ·|y|, which bounds the vector's error by
+    /// RESIDUAL over the relative gap to the next eigenvalue.
+    #[inline(always)]
+    fn top_eigenvector(&self, l: usize) -> Option<[f64; 6]> {
+        let (diagonal, squares) = self.lane(l);
+        let off = self.off_diagonal.map(|e| e[l]);
+        let largest = self.largest[l];
+        let shift = largest * (1.0 + 2.0 * CERTIFIED);
+        let mut pivots = [shift - diagonal[0]; 6];
+        let mut multipliers = [0.0; 5];
+        for i in 1..6 {
+            multipliers[i - 1] = -off[i - 1] / pivots[i - 1];
+            pivots[i] = shift - diagonal[i] - squares[i - 1] / pivots[i - 1];
+        }
+        // From all ones: the residual check catches the contrived T orthogonal to them.
+        let mut y = [1.0; 6];
+        for _ in 0..INVERSE_STEPS {
+            for i in 1..6 {
+                y[i] -= multipliers[i - 1] * y[i - 1];
+            }
+            for i in 0..6 {
+                y[i] /= pivots[i];
+            }
+            for i in (0..5).rev() {
+                y[i] -= multipliers[i] * y[i + 1];
+            }
+        }
+        let residual: [f64; 6] = core::array::from_fn(|i| {
+            let below = if i > 0 { off[i - 1] * y[i - 1] } else { 0.0 };
+            let above = if i < 5 { off[i] * y[i + 1] } else { 0.0 };
+            below + (diagonal[i] - largest) * y[i] + above
+        });
+        let within = dot(&residual, &residual) <= (RESIDUAL * largest).powi(2) * dot(&y, &y);
+        // Also false for NaN.
+        if !within {
+            return None;
+        }
+        // A·(H₀H₁H₂H₃·y) = λ·(H₀H₁H₂H₃·y).
+        for (v, beta) in self.reflections.iter().rev().map(|lanes| lanes[l]) {
+            let along = beta * dot(&v, &y);
+            for (y, v) in y.iter_mut().zip(v) {
+                *y -= along * v;
+            }
+        }
+        let length = dot(&y, &y).sqrt();
+        Some(y.map(|v| v / length))
+    }
+}
+
 /// Q·A·Qᵀ, tridiagonal, of each lane's symmetric matrix by Householder reflections; one call
 /// per column with the column as a constant, so that the loops unroll into straight-line code.
 #[inline(always)]
-fn tridiagonal(mut a: [[[f64; 2]; 6]; 6]) -> Tridiagonal {
+fn tridiagonal(mut a: [[[f64; 2]; 6]; 6], reduced: &mut impl Reduced) -> Tridiagonal {
     let mut t = Tridiagonal { diagonal: [[0.0; 2]; 6], squares: [[0.0; 2]; 5] };
-    reflect::<0>(&mut a, &mut t);
-    reflect::<1>(&mut a, &mut t);
-    reflect::<2>(&mut a, &mut t);
-    reflect::<3>(&mut a, &mut t);
+    reflect::<0>(&mut a, &mut t, reduced);
+    reflect::<1>(&mut a, &mut t, reduced);
+    reflect::<2>(&mut a, &mut t, reduced);
+    reflect::<3>(&mut a, &mut t, reduced);
     t.diagonal[4] = a[4][4];
     t.diagonal[5] = a[5][5];
     t.squares[4] = [a[5][4][0] * a[5][4][0], a[5][4][1] * a[5][4][1]];
+    reduced.record_last(a[5][4]);
     t
 }
 
@@ -134,7 +245,7 @@ fn tridiagonal(mut a: [[[f64; 2]; 6]; 6]) -> Tridiagonal {
 /// come from A·x and xᵀA·x, which need not wait for ‖x‖: the dependency chain is half as long.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // rows and columns by index
-fn reflect<const K: usize>(a: &mut [[[f64; 2]; 6]; 6], t: &mut Tridiagonal) {
+fn reflect<const K: usize>(a: &mut [[[f64; 2]; 6]; 6], t: &mut Tridiagonal, reduced: &mut impl Reduced) {
     let first = K + 1;
     for l in 0..2 {
         // The trailing block, symmetric from its lower triangle.
@@ -157,6 +268,7 @@ fn reflect<const K: usize>(a: &mut [[[f64; 2]; 6]; 6], t: &mut Tridiagonal) {
         t.squares[K][l] = norm_squared;
         let mut v = x;
         v[first] -= alpha;
+        reduced.record(K, l, (v, beta), alpha);
         // vᵀA·v = xᵀA·x − 2α·(A·x)ₑ + α²·Aₑₑ.
         let vav = xax - alpha * (2.0 * ax[first] - alpha * block(first, first));
         let half = 0.5 * beta * beta * vav;
@@ -247,6 +359,19 @@ fn all_below(diagonal: &[f64; 6], squares: &[f64; 5], bound: f64) -> bool {
     negative
 }
 
+/// How many eigenvalues of the tridiagonal matrix are above `bound`: the positive pivots of
+/// T − bound·I (Sylvester's law of inertia).
+#[inline(always)]
+fn eigenvalues_above(diagonal: &[f64; 6], squares: &[f64; 5], bound: f64) -> usize {
+    let mut d = diagonal[0] - bound;
+    let mut above = usize::from(d > 0.0);
+    for i in 1..6 {
+        d = diagonal[i] - bound - squares[i - 1] / d;
+        above += usize::from(d > 0.0);
+    }
+    above
+}
+
 /// An upper bound on σ_max/σ_min from J and |det J| (the forces' solve has it), at least 1.93
 /// times the condition number: with G = JᵀJ, λ_max ≤ tr G and the other five eigenvalues'
 /// product is at most (tr G/5)⁵ (the mean bounds the geometric mean), so
@@ -282,109 +407,29 @@ fn gram_row(m: &Matrix, r: usize) -> [f64; 6] {
     sum
 }
 
-/// A·x for a symmetric A, as Σ_k x_k·(row k): whole rows, which vectorize, summed as a tree.
-#[inline(always)]
-fn times(a: &Matrix, x: &[f64; 6]) -> [f64; 6] {
-    let term = |k: usize| a[k].map(|v| v * x[k]);
-    let sum = |p: [f64; 6], q: [f64; 6]| core::array::from_fn(|c| p[c] + q[c]);
-    sum(sum(term(0), term(1)), sum(sum(term(2), term(3)), sum(term(4), term(5))))
-}
-
 #[inline(always)]
 fn dot(x: &[f64; 6], y: &[f64; 6]) -> f64 {
     (0..6).fold(0.0, |sum, k| sum + x[k] * y[k])
-}
-
-/// The power iteration for λ_max of a symmetric positive definite A: P = (A/tr A)⁴ (its
-/// largest eigenvalue lies in [1/6⁴, 1], so nothing overflows), then x ← P·x.
-struct PowerIteration {
-    a: Matrix,
-    trace: f64,
-    power: Matrix,
-    x: [f64; 6],
-    /// The Rayleigh quotient of P at x, as λ of A: it rises towards λ_max.
-    estimate: f64,
-    proven: Option<f64>,
-}
-
-impl PowerIteration {
-    #[inline(always)]
-    fn new(a: Matrix) -> PowerIteration {
-        let trace: f64 = (0..6).map(|i| a[i][i]).sum();
-        let scale = 1.0 / trace;
-        let mut scaled = a;
-        for row in scaled.iter_mut() {
-            for v in row.iter_mut() {
-                *v *= scale;
-            }
-        }
-        let power = gram(&gram(&scaled));
-        // The column of P with the largest diagonal entry has a component along the top
-        // eigenvector of at least 1/√6 of its length.
-        let start = (1..6).fold(0, |best, i| if power[i][i] > power[best][best] { i } else { best });
-        PowerIteration { a, trace, power, x: power[start], estimate: 0.0, proven: None }
-    }
-
-    /// One product; once the estimate has stopped rising, the attempt to prove it to the
-    /// relative `tolerance`.
-    #[inline(always)]
-    fn advance(&mut self, tolerance: f64) {
-        let next = times(&self.power, &self.x);
-        let estimate = self.trace * (dot(&self.x, &next) / dot(&self.x, &self.x)).sqrt().sqrt();
-        if estimate - self.estimate <= 0.1 * tolerance * estimate
-            && is_upper_bound(&self.a, estimate * (1.0 + tolerance))
-        {
-            self.proven = Some(estimate);
-        }
-        self.estimate = estimate;
-        self.x = next;
-    }
-
-    /// One more product, for the vector only.
-    #[inline(always)]
-    fn refine(&mut self) {
-        self.x = times(&self.power, &self.x);
-    }
-
-    fn unit_vector(&self) -> [f64; 6] {
-        let scale = 1.0 / dot(&self.x, &self.x).sqrt();
-        self.x.map(|v| v * scale)
-    }
-}
-
-/// Whether every eigenvalue of the symmetric `a` is below `bound`: bound·I − A has an LDLᵀ
-/// factorisation with positive pivots.
-#[inline(always)]
-#[allow(clippy::needless_range_loop)] // rows and columns by index
-fn is_upper_bound(a: &Matrix, bound: f64) -> bool {
-    let mut m: Matrix = core::array::from_fn(|r| core::array::from_fn(|c| f64::from(r == c) * bound - a[r][c]));
-    let mut positive = true;
-    for k in 0..6 {
-        let pivot = m[k][k];
-        positive &= pivot > 0.0;
-        let inverse = 1.0 / pivot;
-        for r in k + 1..6 {
-            let factor = m[r][k] * inverse;
-            for c in k + 1..6 {
-                m[r][c] -= factor * m[k][c];
-            }
-        }
-    }
-    positive
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Q·diag(σ)·Qᵀ-like test matrices: a product of plane rotations.
-    #[allow(clippy::needless_range_loop)] // rows by index on both sides
+    /// L·diag(σ)·R, L and R products of plane rotations.
     fn with_singular_values(sigma: [f64; 6], angle: f64) -> Matrix {
+        with_singular_vectors(sigma, angle).0
+    }
+
+    /// [`with_singular_values`] and R, whose row k is the unit right singular vector of σ_k.
+    #[allow(clippy::needless_range_loop)] // rows by index on both sides
+    fn with_singular_vectors(sigma: [f64; 6], angle: f64) -> (Matrix, Matrix) {
         let mut m: Matrix = core::array::from_fn(|r| core::array::from_fn(|c| if r == c { sigma[r] } else { 0.0 }));
+        let mut right: Matrix = core::array::from_fn(|r| core::array::from_fn(|c| f64::from(r == c)));
         for (p, q) in [(0, 1), (1, 2), (2, 3), (3, 4), (4, 5), (0, 5), (1, 4)] {
             let (s, c) = (angle * (1 + p + q) as f64).sin_cos();
             // Left and right rotations in the (p, q) plane keep the singular values.
-            for row in m.iter_mut() {
+            for row in m.iter_mut().chain(right.iter_mut()) {
                 let (a, b) = (row[p], row[q]);
                 row[p] = c * a - s * b;
                 row[q] = s * a + c * b;
@@ -396,7 +441,7 @@ mod tests {
                 m[q][k] = -s * a + c * b;
             }
         }
-        m
+        (m, right)
     }
 
     fn determinant(j: &Matrix) -> f64 {
@@ -437,35 +482,48 @@ mod tests {
         }
     }
 
+    /// Each vector within `tolerance` of ± the expected unit vector.
+    fn assert_near(got: &[f64; 6], expected: &[f64; 6], tolerance: f64) {
+        let sign = dot(got, expected).signum();
+        let error = (0..6).map(|k| (got[k] - sign * expected[k]).powi(2)).sum::<f64>().sqrt();
+        assert!(error < tolerance, "{got:?} against {expected:?}: {error:e}");
+    }
+
     #[test]
     fn gives_the_singular_vectors_of_the_extreme_singular_values() {
-        let j = with_singular_values([3.5, 2.4, 2.3, 0.9, 0.67, 0.32], 0.7);
-        let (condition, largest, smallest) = condition_number_with_vectors(&j).unwrap();
-        assert!((condition / condition_number(&j).unwrap() - 1.0).abs() < 2e-13, "{condition}");
-        // |J·v| is σ for a unit right singular vector v.
-        let norm = |v: &[f64; 6]| (0..6).map(|r| dot(&j[r], v).powi(2)).sum::<f64>().sqrt();
-        assert!((norm(&largest) / 3.5 - 1.0).abs() < 1e-13 && (norm(&smallest) / 0.32 - 1.0).abs() < 1e-13);
-        // Jᵀ·J·v = σ²·v, componentwise.
-        for (v, sigma) in [(largest, 3.5f64), (smallest, 0.32)] {
-            let jv: [f64; 6] = core::array::from_fn(|r| dot(&j[r], &v));
-            for (c, vc) in v.iter().enumerate() {
-                let back = (0..6).map(|r| j[r][c] * jv[r]).sum::<f64>();
-                assert!((back - sigma * sigma * vc).abs() < 1e-11 * sigma * sigma, "{back} {vc}");
-            }
+        for (sigma, angle) in [([3.5, 2.4, 2.3, 0.9, 0.67, 0.32], 0.7), ([8.0, 1.0, 1.0, 1.0, 1.0, 1e-4], 0.3)] {
+            let (j, right) = with_singular_vectors(sigma, angle);
+            let (condition, largest, smallest) = condition_number_with_vectors(&j).unwrap();
+            assert!((condition / condition_number(&j).unwrap() - 1.0).abs() < 2e-13, "{condition}");
+            // σ_min's vector comes from J⁻¹, accurate to about ε·κ.
+            assert_near(&largest, &right[0], 1e-13);
+            assert_near(&smallest, &right[5], 1e-13 + 16.0 * f64::EPSILON * condition);
+        }
+    }
+
+    #[test]
+    fn separates_close_extreme_singular_values_but_not_equal_ones() {
+        // σ₁ and σ₂ within 0.05 %, σ₅ and σ₆ within 5e-6: inverse iteration still tells them
+        // apart, each vector to about 1e-13 over the gap.
+        let (close, right) = with_singular_vectors([3.0, 2.9985, 1.0, 1.0, 0.4 + 2e-6, 0.4], 0.4);
+        let (condition, largest, smallest) = condition_number_with_vectors(&close).unwrap();
+        assert!((condition / (3.0 / 0.4) - 1.0).abs() < 1e-13, "{condition}");
+        assert_near(&largest, &right[0], 1e-10);
+        assert_near(&smallest, &right[5], 1e-8);
+        // A double σ_max or σ_min has no single vector, and κ no derivative.
+        for sigma in [[3.0, 3.0, 1.0, 1.0, 0.5, 0.4], [3.0, 2.0, 1.0, 1.0, 0.4, 0.4]] {
+            let double = with_singular_values(sigma, 0.4);
+            assert_eq!(condition_number_with_vectors(&double), None, "{sigma:?}");
+            assert!(condition_number(&double).is_some());
         }
     }
 
     #[test]
     fn gives_up_without_a_proof_or_a_regular_matrix() {
-        // σ₁ and σ₂ within 0.05 %: A⁹⁶ cannot separate them, so no certificate for the
-        // vectors; the Sturm counts prove the value itself.
-        let close = with_singular_values([3.0, 2.9985, 1.0, 1.0, 0.5, 0.4], 0.4);
-        assert_eq!(condition_number_with_vectors(&close), None);
-        let got = condition_number(&close).unwrap();
-        assert!((got / (3.0 / 0.4) - 1.0).abs() < 1e-13, "{got}");
         let mut singular = with_singular_values([3.0, 2.0, 1.0, 1.0, 0.5, 0.4], 0.4);
         singular[5] = singular[4];
         assert_eq!(condition_number(&singular), None);
+        assert_eq!(condition_number_with_vectors(&singular), None);
         assert_eq!(condition_bound(&singular, 0.0), f64::INFINITY);
         let mut nan = singular;
         nan[0][0] = f64::NAN;
