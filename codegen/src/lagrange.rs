@@ -564,6 +564,10 @@ pub struct InputDerivatives {
     pub jacobian: [[[Expr; 6]; 6]; 6],
     /// Rows: the generalized forces Q; columns: the inputs.
     pub generalized_force: [[Expr; 24]; 6],
+    /// Per chain, the derivatives of what it computes on its own (its motion, Jacobian row,
+    /// joint force and moment), input by input: the same list for every chain, so that
+    /// matched chains can compute them in two lanes.
+    pub chain_results: Vec<Vec<Expr>>,
 }
 
 impl InputDerivatives {
@@ -585,6 +589,7 @@ impl InputDerivatives {
             motion: [[zero; 24]; 18],
             jacobian: [[[zero; 6]; 6]; 6],
             generalized_force: [[zero; 24]; 6],
+            chain_results: vec![Vec::new(); eq.chains.len()],
         };
         for (u, &input) in inputs.iter().enumerate() {
             let mut d = Derivative::partial(g, input);
@@ -599,6 +604,14 @@ impl InputDerivatives {
                     for (j, &e) in chain.jacobian_row.iter().enumerate() {
                         derivatives.jacobian[u][i][j] = d.apply(g, e);
                     }
+                }
+            }
+            for (chain, results) in eq.chains.iter().zip(&mut derivatives.chain_results) {
+                let own = [chain.s, chain.s_dot, chain.s_ddot].into_iter();
+                let row = chain.jacobian_row.into_iter().filter(|_| u < 6);
+                let joint = chain.joint_force.into_iter().chain(chain.joint_moment);
+                for e in own.chain(row).chain(joint) {
+                    results.push(d.apply(g, e));
                 }
             }
         }

@@ -172,6 +172,20 @@ fn same_operation(a: Node, b: Node) -> bool {
     }
 }
 
+/// The pairs for `eq`'s chains as `matching` pairs them, with each chain's `extra` results
+/// after its own (the derivatives' per-chain results, say).
+pub fn pair_equations_with(eq: &Equations, extra: &[Vec<Expr>], matching: &[(usize, usize)]) -> Pairing {
+    let results: Vec<Vec<Expr>> = chain_results(eq)
+        .into_iter()
+        .zip(extra)
+        .map(|(own, extra)| own.into_iter().chain(extra.iter().copied()).collect())
+        .collect();
+    let mut matcher = Matcher { graph: &eq.graph, memo: HashMap::new(), pairs: Vec::new() };
+    let gains: HashMap<(usize, usize), HashSet<usize>> =
+        matching.iter().map(|&(i, j)| ((i, j), matcher.shared(&results[i], &results[j]))).collect();
+    matcher.pairing(matching.to_vec(), &gains)
+}
+
 /// Pairs the chains whose `results` (one list per chain, same order) match best, and finds the
 /// operations they can share. Chains are matched so as to pair the most operations.
 pub fn pair_chains(graph: &Graph, results: &[Vec<Expr>]) -> Pairing {
@@ -180,27 +194,39 @@ pub fn pair_chains(graph: &Graph, results: &[Vec<Expr>]) -> Pairing {
     let mut gains = HashMap::new();
     for i in 0..n {
         for j in i + 1..n {
-            let (mut used, mut seen) = (HashSet::new(), HashSet::new());
-            for (&a, &b) in results[i].iter().zip(&results[j]) {
-                matcher.collect(a, b, &mut used, &mut seen);
-            }
-            gains.insert((i, j), used);
+            gains.insert((i, j), matcher.shared(&results[i], &results[j]));
         }
     }
     let matching = best_matching(&(0..n).collect::<Vec<_>>(), &|i, j| gains[&(i, j)].len()).1;
-    let mut used = HashSet::new();
-    for pair in &matching {
-        used.extend(&gains[pair]);
-    }
-    let mut owner = HashMap::new();
-    let mut ids: Vec<usize> = used.iter().copied().collect();
-    ids.sort_unstable();
-    for id in ids {
-        for (lane, &e) in matcher.pairs[id].lanes.iter().enumerate() {
-            owner.entry(e).or_insert((id, lane));
+    matcher.pairing(matching, &gains)
+}
+
+impl Matcher<'_> {
+    /// The pairs two chains' results (in the same order) can share.
+    fn shared(&mut self, a: &[Expr], b: &[Expr]) -> HashSet<usize> {
+        let (mut used, mut seen) = (HashSet::new(), HashSet::new());
+        for (&a, &b) in a.iter().zip(b) {
+            self.collect(a, b, &mut used, &mut seen);
         }
+        used
     }
-    Pairing { pairs: matcher.pairs, used, owner, matching }
+
+    /// The pairing of the chains as `matching` pairs them, from each pair's `gains`.
+    fn pairing(self, matching: Vec<(usize, usize)>, gains: &HashMap<(usize, usize), HashSet<usize>>) -> Pairing {
+        let mut used = HashSet::new();
+        for pair in &matching {
+            used.extend(&gains[pair]);
+        }
+        let mut owner = HashMap::new();
+        let mut ids: Vec<usize> = used.iter().copied().collect();
+        ids.sort_unstable();
+        for id in ids {
+            for (lane, &e) in self.pairs[id].lanes.iter().enumerate() {
+                owner.entry(e).or_insert((id, lane));
+            }
+        }
+        Pairing { pairs: self.pairs, used, owner, matching }
+    }
 }
 
 /// The perfect matching of `items` (an even number) with the largest total `gain`.

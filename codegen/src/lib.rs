@@ -75,11 +75,19 @@ pub fn generate_with(rig: &Rig, source: &str, options: Options) -> Generated {
     let start = Instant::now();
     let (mut equations, pairing) = equations_for_lanes(rig);
     let pairing = if options.pair_chains { pairing } else { lanes::Pairing::default() };
-    // Added after the pairing: the derivatives are computed one lane wide.
     let derivatives = lagrange::InputDerivatives::of(&mut equations);
+    // The derivatives' own pairs, for the chains as the equations pair them.
+    let derivative_pairing = lanes::pair_equations_with(&equations, &derivatives.chain_results, &pairing.matching);
     let mut elastic = elastic::derive_elastic(rig);
     let elastic_partials = elastic::ElasticPartials::of(&mut elastic);
-    let code = emit::emit(rig, &equations, &derivatives, (&elastic, &elastic_partials), &pairing, source);
+    let code = emit::emit(
+        rig,
+        &equations,
+        (&derivatives, &derivative_pairing),
+        (&elastic, &elastic_partials),
+        &pairing,
+        source,
+    );
     let graph = &equations.graph;
     let roots = equations.results();
     let positions: Vec<_> = equations.chains.iter().map(|c| c.s).collect();
@@ -87,6 +95,7 @@ pub fn generate_with(rig: &Rig, source: &str, options: Options) -> Generated {
         rig: rig.name.clone(),
         evaluate: report::OpCounts::of(graph, &roots),
         derivatives: report::OpCounts::of(graph, &roots.iter().copied().chain(derivatives.roots()).collect::<Vec<_>>()),
+        derivative_lanes: report::LaneCounts::of(graph, &derivative_pairing),
         positions: report::OpCounts::of(graph, &positions),
         elastic: report::OpCounts::of(&elastic.graph, &elastic.first_stage()),
         elastic_forces: report::OpCounts::of(

@@ -112,6 +112,19 @@ pub struct LaneCounts {
     pub flops: usize,
 }
 
+impl fmt::Display for LaneCounts {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let chains: Vec<String> = self.matching.iter().map(|(a, b)| format!("{a}+{b}")).collect();
+        write!(
+            f,
+            "two lanes (chains {}): {} of the flops in {} paired operations",
+            chains.join(", "),
+            self.flops,
+            self.operations
+        )
+    }
+}
+
 impl LaneCounts {
     pub fn of(graph: &Graph, pairing: &Pairing) -> LaneCounts {
         // Counted as `OpCounts` counts the scalar operation.
@@ -138,8 +151,9 @@ pub struct Report {
     pub rig: String,
     /// Everything `evaluate` needs, before the 6×6 solve.
     pub evaluate: OpCounts,
-    /// `evaluate_derivatives`, before its 25 solves with one factorisation of J.
+    /// `evaluate_derivatives`, before J⁻ᵀ is applied to its 25 right-hand sides.
     pub derivatives: OpCounts,
+    pub derivative_lanes: LaneCounts,
     pub positions: OpCounts,
     /// `elastic_evaluate`: before the LDLᵀ solve, and the slider forces after it.
     pub elastic: OpCounts,
@@ -166,22 +180,17 @@ impl fmt::Display for Report {
         )?;
         let solve = solve_flops();
         writeln!(f, "  flops: {} + {} in the 6×6 solve = {}", e.flops(), solve, e.flops() + solve)?;
-        let lanes = &self.lanes;
-        if lanes.operations > 0 {
-            let chains: Vec<String> = lanes.matching.iter().map(|(a, b)| format!("{a}+{b}")).collect();
-            writeln!(
-                f,
-                "  two lanes (chains {}): {} of the flops in {} paired operations",
-                chains.join(", "),
-                lanes.flops,
-                lanes.operations
-            )?;
+        if self.lanes.operations > 0 {
+            writeln!(f, "  {}", self.lanes)?;
         }
         writeln!(
             f,
-            "evaluate_derivatives (∂/∂ of s, ṡ, s̈, J, Q for the 24 inputs): {} flops, and 25 solves with one factorisation of J",
+            "evaluate_derivatives (∂/∂ of s, ṡ, s̈, J, Q for the 24 inputs): {} flops, and J⁻ᵀ applied to 25 right-hand sides",
             self.derivatives.flops()
         )?;
+        if self.derivative_lanes.operations > 0 {
+            writeln!(f, "  {}", self.derivative_lanes)?;
+        }
         writeln!(f, "slider_positions: {} flops", self.positions.flops())?;
         write!(
             f,
@@ -189,16 +198,8 @@ impl fmt::Display for Report {
             self.elastic.flops(),
             self.elastic_forces.flops().saturating_sub(self.elastic.flops())
         )?;
-        let lanes = &self.elastic_lanes;
-        if lanes.operations > 0 {
-            let chains: Vec<String> = lanes.matching.iter().map(|(a, b)| format!("{a}+{b}")).collect();
-            write!(
-                f,
-                "\n  two lanes (chains {}): {} of the flops in {} paired operations",
-                chains.join(", "),
-                lanes.flops,
-                lanes.operations
-            )?;
+        if self.elastic_lanes.operations > 0 {
+            write!(f, "\n  {}", self.elastic_lanes)?;
         }
         Ok(())
     }

@@ -81,6 +81,54 @@ fn the_skew_rig_paired_and_one_lane_agree_bit_for_bit() {
 }
 
 /// The elastic equations of `rig`, paired and one lane, on 10,000 deflected states.
+type EvaluateDerivatives = fn(
+    &[f64; 6],
+    &[f64; 6],
+    &[f64; 6],
+    &[f64; 6],
+    &[f64; 10],
+) -> Result<psu6_equations::Derivatives, psu6_equations::PoseError>;
+
+/// The derivatives, paired (their own pairs besides `evaluate`'s) and one lane at a time, agree
+/// bit for bit on 2,000 states of `rig`.
+fn compare_derivatives(rig: &Rig, paired: EvaluateDerivatives, one_lane: EvaluateDerivatives) {
+    let platform = rig.platform.values();
+    let outcome =
+        |derivatives: EvaluateDerivatives, q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6], load: &[f64; 6]| {
+            derivatives(q, q_dot, q_ddot, load, &platform)
+                .map(|d| {
+                    let mut all = d.motion.as_flattened().to_vec();
+                    all.extend(d.jacobian.as_flattened());
+                    all.extend(d.jacobian_derivatives.as_flattened().as_flattened());
+                    all.extend(d.forces);
+                    all.extend(d.force_derivatives.as_flattened());
+                    bits(&all)
+                })
+                .map_err(|e| e.to_string())
+        };
+    let mut rng = SplitMix64::new(8);
+    let mut compared = 0;
+    for k in 0..2_000 {
+        let motion = random_motion(rig, &mut rng);
+        let (q, q_dot, q_ddot): ([f64; 6], [f64; 6], [f64; 6]) = (motion.q.into(), motion.qd.into(), motion.qdd.into());
+        let load: [f64; 6] = rng.vector6([300.0, 300.0, 300.0, 60.0, 60.0, 60.0]).into();
+        let (a, b) = (outcome(paired, &q, &q_dot, &q_ddot, &load), outcome(one_lane, &q, &q_dot, &q_ddot, &load));
+        compared += usize::from(a.is_ok());
+        assert_eq!(a, b, "state {k}");
+    }
+    assert!(compared > 1_900, "{compared} valid states");
+}
+
+#[test]
+fn the_derivatives_paired_and_one_lane_agree_bit_for_bit() {
+    compare_derivatives(&common::built().rig, psu6_equations::evaluate_derivatives, one_lane::evaluate_derivatives);
+    compare_derivatives(
+        &common::skew().rig,
+        common::skew_rig::evaluate_derivatives,
+        skew_one_lane::evaluate_derivatives,
+    );
+}
+
 fn compare_elastic(rig: &Rig, paired: common::ElasticEvaluate, one_lane: common::ElasticEvaluate) {
     let base = psu6_model::elastic::Spring::of(rig).unwrap();
     let spring = [base.stiffness, base.damping];

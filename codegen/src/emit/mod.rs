@@ -229,12 +229,12 @@ fn named(names: &mut HashMap<Expr, Ident>, graph: &Graph, e: Expr, name: Ident) 
     }
 }
 
-/// Generates the module text for `rig`, computing `pairing`'s pairs two at a time; `source`
-/// names the geometry file in the header.
+/// Generates the module text for `rig`, computing `pairing`'s pairs two at a time (and
+/// `derivative_pairing`'s in the derivatives); `source` names the geometry file in the header.
 pub fn emit(
     rig: &Rig,
     eq: &Equations,
-    derivatives: &InputDerivatives,
+    (derivatives, derivative_pairing): (&InputDerivatives, &Pairing),
     elastic: (&ElasticEquations, &crate::elastic::ElasticPartials),
     pairing: &Pairing,
     source: &str,
@@ -332,6 +332,8 @@ pub fn emit(
         },
     );
 
+    // With the derivatives' pairs: they pair the primal nodes as before, and more.
+    let emitter = Emitter { pairing: derivative_pairing, ..emitter };
     let derivative_roots: Vec<Expr> =
         jacobian.iter().chain(&eq.generalized_force).copied().chain(derivatives.roots()).collect();
     let derivatives_fn = emitter.function(
