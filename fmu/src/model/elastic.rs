@@ -44,6 +44,7 @@ pub struct ElasticModel {
     /// ∂(unknowns)/∂(states, inputs) at the last valid evaluation, once asked for.
     derivatives: ElasticOutputDerivatives,
     derivatives_known: bool,
+    rows_of: super::RowsOf,
     /// The evaluation the integrator's last stage made at the end of the last co-simulation
     /// step, which is the outputs' evaluation there: `update` takes it unless something it was
     /// made from has changed since (every change goes through `changed`, which drops it).
@@ -75,6 +76,7 @@ impl Default for ElasticModel {
             step_size: 0.0,
             derivatives: ElasticOutputDerivatives([[0.0; COLUMNS]; ROWS_USED]),
             derivatives_known: false,
+            rows_of: super::RowsOf::default(),
             last_stage: None,
         }
     }
@@ -603,13 +605,14 @@ impl ElasticModel {
         sensitivity: &mut [f64],
         adjoint: bool,
     ) -> Result<(), String> {
-        super::unknown_reference(&DERIVATIVE_ROWS, unknowns, &TABLE, "an output, state or state derivative")?;
-        super::unknown_reference(&DERIVATIVE_COLUMNS, knowns, &TABLE, "a state or an input")?;
+        let tables = (&DERIVATIVE_ROWS, &DERIVATIVE_COLUMNS);
+        let what = ["an output, state or state derivative", "a state or an input"];
+        self.rows_of.check(tables, (unknowns, knowns), (&TABLE, what))?;
         if !self.started {
             return Err("derivatives are given after initialization (before it the state follows the inputs)".into());
         }
-        let d = &self.output_derivatives()?.0;
-        super::contract(d, (&DERIVATIVE_ROWS, &DERIVATIVE_COLUMNS), (unknowns, knowns), (seed, sensitivity), adjoint);
+        self.output_derivatives()?;
+        self.rows_of.contract(&self.derivatives.0, tables, (unknowns, knowns), (seed, sensitivity), adjoint);
         Ok(())
     }
 

@@ -397,20 +397,19 @@ fn extrapolated(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6], lead: f64) ->
 }
 
 /// `sensitivity` = ∂unknowns/∂knowns · `seed` (or with `adjoint` its transpose applied), from
-/// `matrix` and the rows and columns of value references.
+/// `matrix`, the unknowns' rows and the knowns' columns.
 fn contract<const COLUMNS: usize, const N: usize>(
     matrix: &[[f64; COLUMNS]],
-    (rows, columns): (&Places<N>, &Places<N>),
-    (unknowns, knowns): (&[u32], &[u32]),
+    rows: impl Iterator<Item = usize> + Clone,
+    (columns, knowns): (&Places<N>, &[u32]),
     (seed, sensitivity): (&[f64], &mut [f64]),
     adjoint: bool,
 ) {
-    let row = |vr: u32| rows.of(vr) as usize;
     let column = |vr: u32| columns.of(vr) as usize;
     if adjoint {
         for (out, &known) in sensitivity.iter_mut().zip(knowns) {
             let column = column(known);
-            *out = unknowns.iter().zip(seed).map(|(&unknown, s)| matrix[row(unknown)][column] * s).sum();
+            *out = rows.clone().zip(seed).map(|(row, s)| matrix[row][column] * s).sum();
         }
         return;
     }
@@ -421,13 +420,82 @@ fn contract<const COLUMNS: usize, const N: usize>(
         return;
     };
     let first = column(known);
-    for (out, &unknown) in sensitivity.iter_mut().zip(unknowns) {
-        *out = matrix[row(unknown)][first] * s;
+    for (out, row) in sensitivity.iter_mut().zip(rows.clone()) {
+        *out = matrix[row][first] * s;
     }
     for (&known, &s) in terms {
         let column = column(known);
-        for (out, &unknown) in sensitivity.iter_mut().zip(unknowns) {
-            *out += matrix[row(unknown)][column] * s;
+        for (out, row) in sensitivity.iter_mut().zip(rows.clone()) {
+            *out += matrix[row][column] * s;
+        }
+    }
+}
+
+/// The unknowns' rows in a derivative table, with the last list asked for remembered: an
+/// importer builds a Jacobian one known at a time with the same unknowns, and comparing the
+/// list costs less than looking up and checking each reference again.
+#[derive(Clone, Copy, Debug)]
+struct RowsOf {
+    refs: [u32; ROWS_REMEMBERED],
+    rows: [u8; ROWS_REMEMBERED],
+    len: usize,
+}
+
+/// The longest list of unknowns remembered (a longer one is looked up each time).
+const ROWS_REMEMBERED: usize = 64;
+
+impl Default for RowsOf {
+    fn default() -> Self {
+        RowsOf { refs: [0; ROWS_REMEMBERED], rows: [NONE; ROWS_REMEMBERED], len: 0 }
+    }
+}
+
+/// A cache: two models that differ in it alone are equal.
+impl PartialEq for RowsOf {
+    fn eq(&self, _: &RowsOf) -> bool {
+        true
+    }
+}
+
+impl RowsOf {
+    /// Checks the unknowns (unless they are the list checked last) and then the knowns, naming
+    /// the first that has no row or column (`what` says what each must be), and remembers the
+    /// unknowns' rows.
+    fn check<const N: usize>(
+        &mut self,
+        (rows, columns): (&Places<N>, &Places<N>),
+        (unknowns, knowns): (&[u32], &[u32]),
+        (names, what): (&Table, [&str; 2]),
+    ) -> Result<(), String> {
+        if &self.refs[..self.len] != unknowns {
+            unknown_reference(rows, unknowns, names, what[0])?;
+            if unknowns.len() <= ROWS_REMEMBERED {
+                self.refs[..unknowns.len()].copy_from_slice(unknowns);
+                for (row, &vr) in self.rows.iter_mut().zip(unknowns) {
+                    *row = rows.of(vr);
+                }
+                self.len = unknowns.len();
+            }
+        }
+        unknown_reference(columns, knowns, names, what[1])
+    }
+
+    /// [`contract`] for lists [`RowsOf::check`] has passed.
+    fn contract<const COLUMNS: usize, const N: usize>(
+        &self,
+        matrix: &[[f64; COLUMNS]],
+        (rows, columns): (&Places<N>, &Places<N>),
+        (unknowns, knowns): (&[u32], &[u32]),
+        (seed, sensitivity): (&[f64], &mut [f64]),
+        adjoint: bool,
+    ) {
+        let knowns = (columns, knowns);
+        if unknowns.len() <= ROWS_REMEMBERED {
+            let remembered = self.rows[..unknowns.len()].iter().map(|&row| row as usize);
+            contract(matrix, remembered, knowns, (seed, sensitivity), adjoint);
+        } else {
+            let looked_up = unknowns.iter().map(|&vr| rows.of(vr) as usize);
+            contract(matrix, looked_up, knowns, (seed, sensitivity), adjoint);
         }
     }
 }

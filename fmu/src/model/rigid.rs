@@ -4,7 +4,7 @@
 
 use super::{
     boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers, real_signal, state_body,
-    state_header, track_stroke, AccessError, Places, Settable, NONE,
+    state_header, track_stroke, AccessError, Places, RowsOf, Settable, NONE,
 };
 use nalgebra::Matrix6;
 use psu6_equations::kernel::condition;
@@ -32,6 +32,7 @@ pub struct RigidModel {
     /// ∂(25 Real outputs)/∂(24 inputs) at the last valid evaluation, once asked for.
     derivatives: OutputDerivatives,
     derivatives_known: bool,
+    rows_of: RowsOf,
     /// Inputs or parameters changed since the last evaluation.
     dirty: bool,
     /// When the inputs were last set: the outputs are those of the commanded motion
@@ -54,6 +55,7 @@ impl Default for RigidModel {
             condition_known: true,
             derivatives: OutputDerivatives([[0.0; 24]; 25]),
             derivatives_known: false,
+            rows_of: RowsOf::default(),
             dirty: true,
             inputs_time: 0.0,
         }
@@ -266,10 +268,13 @@ impl RigidModel {
         adjoint: bool,
     ) -> Result<(), String> {
         // Checked first, so that an error leaves `sensitivity` alone; no allocation.
-        super::unknown_reference(&ROWS, unknowns, &TABLE, "a Real output (derivatives are of the outputs)")?;
-        super::unknown_reference(&COLUMNS, knowns, &TABLE, "an input (derivatives are with respect to the 24 inputs)")?;
-        let d = &self.output_derivatives()?.0;
-        super::contract(d, (&ROWS, &COLUMNS), (unknowns, knowns), (seed, sensitivity), adjoint);
+        let what = [
+            "a Real output (derivatives are of the outputs)",
+            "an input (derivatives are with respect to the 24 inputs)",
+        ];
+        self.rows_of.check((&ROWS, &COLUMNS), (unknowns, knowns), (&TABLE, what))?;
+        self.output_derivatives()?;
+        self.rows_of.contract(&self.derivatives.0, (&ROWS, &COLUMNS), (unknowns, knowns), (seed, sensitivity), adjoint);
         Ok(())
     }
 
