@@ -502,6 +502,39 @@ mod tests {
         assert!(worst < 1e-6, "{worst:e}");
     }
 
+    /// The unknowns' remembered rows give the derivatives a list too long to remember gives, and
+    /// a list that differs from the remembered one only in one reference is checked again.
+    #[test]
+    fn remembered_unknowns_give_the_same_derivatives_and_a_changed_list_is_checked() {
+        let mut rng = SplitMix64::new(3);
+        let mut model = at(&random_motion(&rig(), &mut rng), None);
+        let outputs: Vec<u32> = (0..24)
+            .map(|k| (rigid::TABLE.range(Key::SliderPosition).start + k) as u32)
+            .chain([rigid::JACOBIAN_CONDITION as u32])
+            .collect();
+        let repeated: Vec<u32> = outputs.iter().cycle().take(3 * outputs.len()).copied().collect();
+        assert!(repeated.len() > super::super::ROWS_REMEMBERED);
+        for known in rigid::INPUTS.map(|vr| vr as u32) {
+            let (mut short, mut long) = (vec![0.0; outputs.len()], vec![0.0; repeated.len()]);
+            model.derivative((&outputs, &[known]), &[1.0], &mut short, false).unwrap();
+            model.derivative((&repeated, &[known]), &[1.0], &mut long, false).unwrap();
+            model.derivative((&outputs, &[known]), &[1.0], &mut short, false).unwrap();
+            assert!(short.iter().any(|d| *d != 0.0));
+            for chunk in long.chunks(outputs.len()) {
+                assert_eq!(
+                    chunk.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
+                    short.iter().map(|d| d.to_bits()).collect::<Vec<_>>()
+                );
+            }
+        }
+        let mut changed = outputs.clone();
+        changed[7] = rigid::TABLE.range(Key::Load).start as u32;
+        let mut out = vec![7.0; changed.len()];
+        let error = model.derivative((&changed, &[0]), &[1.0], &mut out, false).unwrap_err();
+        assert!(error.contains("`load_Fx` is not a Real output"), "{error}");
+        assert!(out.iter().all(|&v| v == 7.0), "an error leaves the sensitivities alone");
+    }
+
     #[test]
     fn derivatives_name_what_they_cannot_give() {
         let mut model = at(&psu6_model::Motion::default(), None);
