@@ -597,18 +597,24 @@ impl InputDerivatives {
                 derivatives.motion[row][u] = d.apply(g, e);
             }
             for (row, &e) in eq.generalized_force.iter().enumerate() {
-                derivatives.generalized_force[row][u] = d.apply(g, e);
+                // ∂Q/∂q̈ is the mass matrix, symmetric: its lower triangle is the upper one's.
+                derivatives.generalized_force[row][u] = match u.checked_sub(12) {
+                    Some(j) if j < 6 && row < j => derivatives.generalized_force[j][12 + row],
+                    _ => d.apply(g, e),
+                };
             }
             if u < 6 {
                 for (i, chain) in eq.chains.iter().enumerate() {
                     for (j, &e) in chain.jacobian_row.iter().enumerate() {
-                        derivatives.jacobian[u][i][j] = d.apply(g, e);
+                        // J = ∂s/∂q: ∂J_ij/∂q_k = ∂²s_i/∂q_j∂q_k, symmetric in j and k.
+                        derivatives.jacobian[u][i][j] =
+                            if j < u { derivatives.jacobian[j][i][u] } else { d.apply(g, e) };
                     }
                 }
             }
             for (chain, results) in eq.chains.iter().zip(&mut derivatives.chain_results) {
                 let own = [chain.s, chain.s_dot, chain.s_ddot].into_iter();
-                let row = chain.jacobian_row.into_iter().filter(|_| u < 6);
+                let row = chain.jacobian_row.into_iter().enumerate().filter(|&(j, _)| u < 6 && j >= u).map(|(_, e)| e);
                 let joint = chain.joint_force.into_iter().chain(chain.joint_moment);
                 for e in own.chain(row).chain(joint) {
                     results.push(d.apply(g, e));
