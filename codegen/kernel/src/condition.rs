@@ -182,11 +182,12 @@ impl Reduction {
         let off = self.off_diagonal.map(|e| e[l]);
         let largest = self.largest[l];
         let shift = largest * (1.0 + 2.0 * CERTIFIED);
-        let mut pivots = [shift - diagonal[0]; 6];
+        // The pivots' inverses: products, not divisions, in the loops below.
+        let mut inverse_pivots = [1.0 / (shift - diagonal[0]); 6];
         let mut multipliers = [0.0; 5];
         for i in 1..6 {
-            multipliers[i - 1] = -off[i - 1] / pivots[i - 1];
-            pivots[i] = shift - diagonal[i] - squares[i - 1] / pivots[i - 1];
+            multipliers[i - 1] = -off[i - 1] * inverse_pivots[i - 1];
+            inverse_pivots[i] = 1.0 / (shift - diagonal[i] - squares[i - 1] * inverse_pivots[i - 1]);
         }
         // From all ones: the residual check catches the contrived T orthogonal to them.
         let mut y = [1.0; 6];
@@ -195,7 +196,7 @@ impl Reduction {
                 y[i] -= multipliers[i - 1] * y[i - 1];
             }
             for i in 0..6 {
-                y[i] /= pivots[i];
+                y[i] *= inverse_pivots[i];
             }
             for i in (0..5).rev() {
                 y[i] -= multipliers[i] * y[i + 1];
