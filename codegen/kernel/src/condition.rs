@@ -380,7 +380,14 @@ fn eigenvalues_above(diagonal: &[f64; 6], squares: &[f64; 5], bound: f64) -> usi
 /// non-finite J.
 pub fn condition_bound(j: &Matrix, determinant: f64) -> f64 {
     const FIVE_TO_FIVE_HALVES: f64 = 55.90169943749474;
-    let frobenius_squared = j.as_flattened().iter().fold(0.0, |sum, v| sum + v * v);
+    // Four sums side by side: a chain of 9 additions, not 36, on the step's path.
+    let sums = j.as_flattened().chunks_exact(4).fold([0.0; 4], |mut sums, entries| {
+        for (sum, v) in sums.iter_mut().zip(entries) {
+            *sum += v * v;
+        }
+        sums
+    });
+    let frobenius_squared = (sums[0] + sums[1]) + (sums[2] + sums[3]);
     let bound = frobenius_squared * frobenius_squared * frobenius_squared / (FIVE_TO_FIVE_HALVES * determinant);
     if bound.is_finite() {
         bound
