@@ -115,6 +115,8 @@ impl Command {
     }
 }
 
+const REALS_BEFORE: [u16; elastic::SIGNALS + 1] = super::reals_before(&ElasticModel::ACCESS);
+
 /// Columns of [`ElasticOutputDerivatives`]: the 12 states, then the 24 inputs.
 const COLUMNS: usize = 36;
 /// Rows: q̈ (6), F (6), N (6), L (6), pose error (6), natural frequencies (6), q̇ (6), q (6).
@@ -667,12 +669,30 @@ impl ElasticModel {
         Ok(self.values[vr as usize])
     }
 
+    /// Real signals `run`, if they all are Real, as `get_real` reads each.
+    #[inline]
+    pub fn real_run(&mut self, run: std::ops::Range<usize>) -> Option<&[f64]> {
+        if !super::all_real(&REALS_BEFORE, &run) {
+            return None;
+        }
+        let frequencies = TABLE.range(Key::NaturalFrequency);
+        if run.start < frequencies.end && frequencies.start < run.end {
+            self.update_frequencies();
+        }
+        Some(&self.values[run])
+    }
+
     pub fn set_reals(&mut self, refs: &[u32], values: &[f64], settable: Settable) -> Result<(), (u32, AccessError)> {
         if !refs.is_empty() {
             self.changed();
         }
         let time = self.time();
-        super::write_reals((&mut self.values, &Self::ACCESS), (refs, values), settable, (&mut self.inputs_time, time))
+        super::write_reals(
+            (&mut self.values, &Self::ACCESS, elastic::INPUTS),
+            (refs, values),
+            settable,
+            (&mut self.inputs_time, time),
+        )
     }
 
     pub fn get_boolean(&self, vr: u32) -> Result<bool, AccessError> {

@@ -7,6 +7,8 @@ mod elastic;
 mod integrator;
 mod rigid;
 
+use std::ops::Range;
+
 use psu6_equations::PoseError;
 use psu6_model::signals::{self, Access, Key, Kind, Role, Table};
 use psu6_model::PlatformInertia;
@@ -167,6 +169,12 @@ impl Model {
     /// Reads `refs` into `out` (the model chosen once for all of them).
     pub fn get_reals(&mut self, refs: &[u32], out: &mut [f64]) -> Result<(), AccessError> {
         either!(self, m => {
+            if let Some(values) = consecutive(refs).and_then(|run| m.real_run(run)) {
+                for (v, value) in out.iter_mut().zip(values) {
+                    *v = *value;
+                }
+                return Ok(());
+            }
             for (&vr, v) in refs.iter().zip(out) {
                 *v = m.get_real(vr)?;
             }
@@ -275,17 +283,54 @@ fn settable(access: &[Access], vr: u32, settable: Settable) -> Result<bool, Acce
     }
 }
 
+/// `refs` as the run of value references they are when consecutive (as importers usually list
+/// a model's inputs or outputs): then one check and one copy serve them all.
+#[inline]
+fn consecutive(refs: &[u32]) -> Option<Range<usize>> {
+    let first = *refs.first()? as u64;
+    // Without a branch per reference.
+    let run = refs.iter().zip(first..).fold(true, |run, (&vr, expected)| run & (u64::from(vr) == expected));
+    run.then(|| first as usize..first as usize + refs.len())
+}
+
+/// Per index of `access`, how many Real signals come before it (N + 1 entries): a run of
+/// references is all Real where the count grows by the run's length.
+const fn reals_before<const N: usize, const M: usize>(access: &[Access; N]) -> [u16; M] {
+    assert!(M == N + 1);
+    let mut before = [0; M];
+    let mut i = 0;
+    while i < N {
+        before[i + 1] = before[i] + matches!(access[i].kind, Kind::Real) as u16;
+        i += 1;
+    }
+    before
+}
+
+/// Whether every signal of `run` is Real, by [`reals_before`]'s counts.
+#[inline]
+fn all_real(reals_before: &[u16], run: &Range<usize>) -> bool {
+    run.end < reals_before.len() && usize::from(reals_before[run.end] - reals_before[run.start]) == run.len()
+}
+
 /// Writes `new` to `refs` of a model whose signals are `access`. Setting an input makes `time`
 /// the inputs' time (they are the commanded motion at it, extrapolated from then). Err names
 /// the first that cannot be set; those before it are written. Arrays, not slices: with the
 /// lengths known the compiler drops bounds checks (about 50 instructions a step).
 #[inline(always)]
 fn write_reals<const N: usize>(
-    (values, access): (&mut [f64; N], &[Access; N]),
+    (values, access, inputs): (&mut [f64; N], &[Access; N], Range<usize>),
     (refs, new): (&[u32], &[f64]),
     settable: Settable,
     (inputs_time, time): (&mut f64, f64),
 ) -> Result<(), (u32, AccessError)> {
+    // The usual call: a run of inputs.
+    if let Some(run) = consecutive(refs).filter(|run| inputs.start <= run.start && run.end <= inputs.end) {
+        for (v, &value) in values[run].iter_mut().zip(new) {
+            *v = value;
+        }
+        *inputs_time = time;
+        return Ok(());
+    }
     for (&vr, &value) in refs.iter().zip(new) {
         match access.get(vr as usize) {
             // The common case first: an input (Real, settable in every state).

@@ -150,6 +150,8 @@ const COLUMNS: Places<{ rigid::SIGNALS + 1 }> = Places::new({
     columns
 });
 
+const REALS_BEFORE: [u16; rigid::SIGNALS + 1] = super::reals_before(&RigidModel::ACCESS);
+
 /// Why output `name` is not finite: a non-finite platform value, which the checked evaluation
 /// names, or inputs so large that the results overflow.
 #[cold]
@@ -316,10 +318,28 @@ impl RigidModel {
         Ok(self.values[vr as usize])
     }
 
+    /// Real signals `run`, if they all are Real, as `get_real` reads each.
+    #[inline]
+    pub fn real_run(&mut self, run: std::ops::Range<usize>) -> Option<&[f64]> {
+        if !super::all_real(&REALS_BEFORE, &run) {
+            return None;
+        }
+        if run.contains(&rigid::JACOBIAN_CONDITION) && !self.condition_known {
+            self.values[rigid::JACOBIAN_CONDITION] = condition_number(&self.jacobian);
+            self.condition_known = true;
+        }
+        Some(&self.values[run])
+    }
+
     pub fn set_reals(&mut self, refs: &[u32], values: &[f64], settable: Settable) -> Result<(), (u32, AccessError)> {
         self.dirty |= !refs.is_empty();
         let time = self.time();
-        super::write_reals((&mut self.values, &Self::ACCESS), (refs, values), settable, (&mut self.inputs_time, time))
+        super::write_reals(
+            (&mut self.values, &Self::ACCESS, rigid::INPUTS),
+            (refs, values),
+            settable,
+            (&mut self.inputs_time, time),
+        )
     }
 
     pub fn get_boolean(&self, vr: u32) -> Result<bool, AccessError> {
@@ -533,6 +553,44 @@ mod tests {
         let error = model.derivative((&changed, &[0]), &[1.0], &mut out, false).unwrap_err();
         assert!(error.contains("`load_Fx` is not a Real output"), "{error}");
         assert!(out.iter().all(|&v| v == 7.0), "an error leaves the sensitivities alone");
+    }
+
+    /// A run of consecutive references reads and writes as each reference would on its own,
+    /// the condition number computed when the run holds it; a run that holds a Boolean, or
+    /// writes past the inputs, is refused as one reference at a time would be.
+    #[test]
+    fn runs_of_references_read_and_write_as_each_one_alone() {
+        let mut rng = SplitMix64::new(4);
+        let inputs: Vec<u32> = rigid::INPUTS.map(|vr| vr as u32).collect();
+        let values = rigid::inputs(&random_motion(&rig(), &mut rng), &psu6_model::Wrench::default());
+        let mut by_run = crate::model::Model::Rigid(RigidModel::default());
+        let mut one_by_one = RigidModel::default();
+        by_run.set_reals(&inputs, &values, Settable::Inputs).unwrap();
+        for (&vr, &value) in inputs.iter().zip(&values) {
+            one_by_one.set_reals(&[vr], &[value], Settable::Inputs).unwrap();
+        }
+        by_run.update().unwrap();
+        one_by_one.update().unwrap();
+        let outputs: Vec<u32> = (rigid::TABLE.range(Key::SliderPosition).start as u32
+            ..=rigid::JACOBIAN_CONDITION as u32)
+            .filter(|&vr| rigid::TABLE.signal(vr as usize).is_some_and(|s| s.kind == psu6_model::signals::Kind::Real))
+            .collect();
+        assert!(outputs.windows(2).all(|w| w[1] == w[0] + 1), "a run: {outputs:?}");
+        let mut read = vec![0.0; outputs.len()];
+        by_run.get_reals(&outputs, &mut read).unwrap();
+        let each: Vec<f64> = outputs.iter().map(|&vr| one_by_one.get_real(vr).unwrap()).collect();
+        assert_eq!(
+            read.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            each.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
+        assert!(read.last().is_some_and(|condition| *condition >= 1.0), "the condition number is computed");
+        let with_boolean = [rigid::REACHABLE as u32 - 1, rigid::REACHABLE as u32];
+        assert_eq!(
+            by_run.get_reals(&with_boolean, &mut [0.0; 2]),
+            Err(AccessError::WrongType(rigid::REACHABLE as u32))
+        );
+        let past_inputs = [rigid::INPUTS.end as u32 - 1, rigid::INPUTS.end as u32];
+        assert!(by_run.set_reals(&past_inputs, &[0.0; 2], Settable::Inputs).is_err());
     }
 
     #[test]
