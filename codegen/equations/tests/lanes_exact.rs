@@ -80,7 +80,6 @@ fn the_skew_rig_paired_and_one_lane_agree_bit_for_bit() {
     compare(&skew.rig, skew.evaluate, skew_one_lane::evaluate);
 }
 
-/// The elastic equations of `rig`, paired and one lane, on 10,000 deflected states.
 type EvaluateDerivatives = fn(
     &[f64; 6],
     &[f64; 6],
@@ -129,6 +128,7 @@ fn the_derivatives_paired_and_one_lane_agree_bit_for_bit() {
     );
 }
 
+/// The elastic equations of `rig`, paired and one lane, on 10,000 deflected states.
 fn compare_elastic(rig: &Rig, paired: common::ElasticEvaluate, one_lane: common::ElasticEvaluate) {
     let base = psu6_model::elastic::Spring::of(rig).unwrap();
     let spring = [base.stiffness, base.damping];
