@@ -42,6 +42,9 @@ pub struct Pairing {
     pub owner: HashMap<Expr, (usize, usize)>,
     /// The matched chains (0-based), lane 0 first.
     pub matching: Vec<(usize, usize)>,
+    /// Nodes in more than one used pair: matched with other partners in other results (a
+    /// derivative's, say).
+    pub in_several_pairs: HashSet<Expr>,
 }
 
 struct Matcher<'g> {
@@ -225,7 +228,14 @@ impl Matcher<'_> {
                 owner.entry(e).or_insert((id, lane));
             }
         }
-        Pairing { pairs: self.pairs, used, owner, matching }
+        let mut pairs_of = HashMap::new();
+        for &id in &used {
+            for e in self.pairs[id].lanes {
+                *pairs_of.entry(e).or_insert(0) += 1;
+            }
+        }
+        let in_several_pairs = pairs_of.into_iter().filter(|&(_, n)| n > 1).map(|(e, _)| e).collect();
+        Pairing { pairs: self.pairs, used, owner, matching, in_several_pairs }
     }
 }
 

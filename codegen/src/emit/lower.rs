@@ -36,9 +36,6 @@ pub struct Body<'a> {
     idents: HashMap<Expr, Ident>,
     pair_idents: HashMap<usize, Ident>,
     splats: HashMap<Expr, Ident>,
-    /// Nodes in more than one pair (matched with other partners in other results, a
-    /// derivative's say): their pairs are emitted where a consumer picks one, not ahead.
-    in_several_pairs: HashSet<Expr>,
     pub tokens: TokenStream,
 }
 
@@ -62,13 +59,6 @@ impl<'a> Body<'a> {
                 _ => None,
             })
             .collect();
-        let mut pairs_of = HashMap::new();
-        for &id in &pairing.used {
-            for e in pairing.pairs[id].lanes {
-                *pairs_of.entry(e).or_insert(0) += 1;
-            }
-        }
-        let in_several_pairs = pairs_of.into_iter().filter(|&(_, n)| n > 1).map(|(e, _)| e).collect();
         let mut body = Body {
             graph,
             pairing,
@@ -77,7 +67,6 @@ impl<'a> Body<'a> {
             idents: HashMap::new(),
             pair_idents: HashMap::new(),
             splats: HashMap::new(),
-            in_several_pairs,
             tokens: TokenStream::new(),
         };
         for &e in &needed {
@@ -125,7 +114,8 @@ impl<'a> Body<'a> {
     fn ensure(&mut self, e: Expr) {
         match self.pairing.owner.get(&e) {
             Some(&(pair, _)) => {
-                if !self.pairing.pairs[pair].lanes.iter().any(|e| self.in_several_pairs.contains(e)) {
+                // A node in several pairs waits for a consumer to pick its pair.
+                if !self.pairing.pairs[pair].lanes.iter().any(|e| self.pairing.in_several_pairs.contains(e)) {
                     self.pair(pair);
                 }
             }
