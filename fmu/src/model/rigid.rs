@@ -311,9 +311,8 @@ impl RigidModel {
     #[inline]
     pub fn get_real(&mut self, vr: u32) -> Result<f64, AccessError> {
         real_signal(&Self::ACCESS, vr)?;
-        if vr as usize == rigid::JACOBIAN_CONDITION && !self.condition_known {
-            self.values[rigid::JACOBIAN_CONDITION] = condition_number(&self.jacobian);
-            self.condition_known = true;
+        if vr as usize == rigid::JACOBIAN_CONDITION {
+            self.condition_up_to_date();
         }
         Ok(self.values[vr as usize])
     }
@@ -324,11 +323,19 @@ impl RigidModel {
         if !super::all_real(&REALS_BEFORE, &run) {
             return None;
         }
-        if run.contains(&rigid::JACOBIAN_CONDITION) && !self.condition_known {
+        if run.contains(&rigid::JACOBIAN_CONDITION) {
+            self.condition_up_to_date();
+        }
+        Some(&self.values[run])
+    }
+
+    /// `jacobian_condition` computed, if it is not yet, for a read.
+    #[inline]
+    fn condition_up_to_date(&mut self) {
+        if !self.condition_known {
             self.values[rigid::JACOBIAN_CONDITION] = condition_number(&self.jacobian);
             self.condition_known = true;
         }
-        Some(&self.values[run])
     }
 
     pub fn set_reals(&mut self, refs: &[u32], values: &[f64], settable: Settable) -> Result<(), (u32, AccessError)> {
