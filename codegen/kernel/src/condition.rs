@@ -347,30 +347,27 @@ fn laguerre_from_above(t: &Tridiagonal, mut x: [f64; 2], until: f64) -> [f64; 2]
     x
 }
 
-/// Whether every eigenvalue of the tridiagonal matrix (`diagonal`, off-diagonal `squares`) is
-/// below `bound`: every pivot of T − bound·I is negative (Sylvester's law of inertia).
+/// The pivots of T − bound·I for the tridiagonal T (`diagonal`, off-diagonal `squares`): by
+/// Sylvester's law of inertia, as many are negative as T has eigenvalues below `bound`.
 #[inline(always)]
-fn all_below(diagonal: &[f64; 6], squares: &[f64; 5], bound: f64) -> bool {
-    let mut d = diagonal[0] - bound;
-    let mut negative = d < 0.0;
+fn sturm_pivots(diagonal: &[f64; 6], squares: &[f64; 5], bound: f64) -> [f64; 6] {
+    let mut pivots = [diagonal[0] - bound; 6];
     for i in 1..6 {
-        d = diagonal[i] - bound - squares[i - 1] / d;
-        negative &= d < 0.0;
+        pivots[i] = diagonal[i] - bound - squares[i - 1] / pivots[i - 1];
     }
-    negative
+    pivots
 }
 
-/// How many eigenvalues of the tridiagonal matrix are above `bound`: the positive pivots of
-/// T − bound·I (Sylvester's law of inertia).
+/// Whether every eigenvalue of the tridiagonal matrix is below `bound` (false for NaN).
+#[inline(always)]
+fn all_below(diagonal: &[f64; 6], squares: &[f64; 5], bound: f64) -> bool {
+    sturm_pivots(diagonal, squares, bound).iter().fold(true, |negative, &d| negative & (d < 0.0))
+}
+
+/// How many eigenvalues of the tridiagonal matrix are above `bound`.
 #[inline(always)]
 fn eigenvalues_above(diagonal: &[f64; 6], squares: &[f64; 5], bound: f64) -> usize {
-    let mut d = diagonal[0] - bound;
-    let mut above = usize::from(d > 0.0);
-    for i in 1..6 {
-        d = diagonal[i] - bound - squares[i - 1] / d;
-        above += usize::from(d > 0.0);
-    }
-    above
+    sturm_pivots(diagonal, squares, bound).iter().filter(|&&d| d > 0.0).count()
 }
 
 /// An upper bound on σ_max/σ_min from J and |det J| (the forces' solve has it), at least 1.93
