@@ -90,8 +90,7 @@ fn largest_eigenvalues(matrices: [Matrix; 2], reduced: &mut impl Reduced) -> Opt
     for until in [1e-5, 2.0 * f64::EPSILON] {
         estimate = laguerre_from_above(&tridiagonal, estimate, until);
         let proven = (0..2).all(|l| {
-            let diagonal = tridiagonal.diagonal.map(|d| d[l]);
-            let squares = tridiagonal.squares.map(|b| b[l]);
+            let (diagonal, squares) = tridiagonal.lane(l);
             let x = estimate[l];
             all_below(&diagonal, &squares, x * (1.0 + CERTIFIED))
                 && !all_below(&diagonal, &squares, x * (1.0 - CERTIFIED))
@@ -105,9 +104,18 @@ fn largest_eigenvalues(matrices: [Matrix; 2], reduced: &mut impl Reduced) -> Opt
 }
 
 /// Symmetric tridiagonal matrices in two lanes: the diagonal and the off-diagonal's squares.
+#[derive(Clone, Copy, Default)]
 struct Tridiagonal {
     diagonal: [[f64; 2]; 6],
     squares: [[f64; 2]; 5],
+}
+
+impl Tridiagonal {
+    /// Lane `l`'s diagonal and off-diagonal squares.
+    #[inline(always)]
+    fn lane(&self, l: usize) -> ([f64; 6], [f64; 5]) {
+        (self.diagonal.map(|d| d[l]), self.squares.map(|b| b[l]))
+    }
 }
 
 /// What the eigenvectors need of the reduction: each lane's reflections H_K = I − β·v·vᵀ as
@@ -117,8 +125,7 @@ struct Tridiagonal {
 struct Reduction {
     reflections: [[([f64; 6], f64); 2]; 4],
     off_diagonal: [[f64; 2]; 5],
-    diagonal: [[f64; 2]; 6],
-    squares: [[f64; 2]; 5],
+    tridiagonal: Tridiagonal,
     /// λ_max of each lane of T (a fraction of the original matrix's trace).
     largest: [f64; 2],
 }
@@ -152,21 +159,16 @@ impl Reduced for Reduction {
     }
     #[inline(always)]
     fn record_spectrum(&mut self, t: &Tridiagonal, largest: [f64; 2]) {
-        (self.diagonal, self.squares, self.largest) = (t.diagonal, t.squares, largest);
+        (self.tridiagonal, self.largest) = (*t, largest);
     }
 }
 
 impl Reduction {
-    #[inline(always)]
-    fn lane(&self, l: usize) -> ([f64; 6], [f64; 5]) {
-        (self.diagonal.map(|d| d[l]), self.squares.map(|b| b[l]))
-    }
-
     /// Whether each lane's largest eigenvalue is the only one above [`SEPARATION`] below it.
     #[inline(always)]
     fn separated(&self) -> bool {
         (0..2).all(|l| {
-            let (diagonal, squares) = self.lane(l);
+            let (diagonal, squares) = self.tridiagonal.lane(l);
             eigenvalues_above(&diagonal, &squares, self.largest[l] * (1.0 - SEPARATION)) == 1
         })
     }
@@ -178,7 +180,7 @@ impl Reduction {
     /// RESIDUAL over the relative gap to the next eigenvalue.
     #[inline(always)]
     fn top_eigenvector(&self, l: usize) -> Option<[f64; 6]> {
-        let (diagonal, squares) = self.lane(l);
+        let (diagonal, squares) = self.tridiagonal.lane(l);
         let off = self.off_diagonal.map(|e| e[l]);
         let largest = self.largest[l];
         let shift = largest * (1.0 + 2.0 * CERTIFIED);
