@@ -11,6 +11,7 @@
 //! carried back to the matrix by the reflections. Without a proof the caller falls
 //! back to an SVD.
 
+use crate::avx_dispatched;
 use crate::solve::inverse_transposed;
 
 type Matrix = [[f64; 6]; 6];
@@ -33,14 +34,17 @@ const INVERSE_STEPS: usize = 3;
 /// gains a factor of about 3.5 a step.
 const LAGUERRE_STEPS: usize = 40;
 
+avx_dispatched! {
 /// σ_max/σ_min of `j` to [`CERTIFIED`] + 16ε·κ relative (the second term J⁻¹'s own
 /// rounding); None when a certificate fails or J is singular (numerically: 16ε·κ ≥ 1) or not
 /// finite: use a general SVD then.
-pub fn condition_number(j: &Matrix) -> Option<f64> {
+pub fn condition_number / condition_number_baseline, condition_number_sse2, condition_number_avx
+(j: &Matrix) -> Option<f64> {
     let inverse_transposed = inverse_transposed(j)?;
     // λ_max of JᵀJ and of J⁻¹J⁻ᵀ side by side: their latencies overlap.
     let [largest, inverse_largest] = largest_eigenvalues([gram(j), gram(&inverse_transposed)], &mut ())?;
     condition_from(largest, inverse_largest)
+}
 }
 
 /// κ = √(λ_max(JᵀJ)·λ_max(J⁻¹J⁻ᵀ)), None where J⁻¹'s own rounding (16ε·κ) reaches 1.
@@ -49,11 +53,13 @@ fn condition_from(largest: f64, inverse_largest: f64) -> Option<f64> {
     Some((largest * inverse_largest).sqrt()).filter(|c| 16.0 * f64::EPSILON * c < 1.0)
 }
 
+avx_dispatched! {
 /// [`condition_number`] with the unit right singular vectors v of σ_max and σ_min, for the
 /// derivative dκ/κ = (J·v_max)ᵀ·dJ·v_max/σ_max² − (J·v_min)ᵀ·dJ·v_min/σ_min²: the top
 /// eigenvectors of JᵀJ and of J⁻¹J⁻ᵀ = (JᵀJ)⁻¹. None also where either top eigenvalue is not
 /// [`SEPARATION`] above the next: there the vector, and the derivative, are not determined.
-pub fn condition_number_with_vectors(j: &Matrix) -> Option<(f64, [f64; 6], [f64; 6])> {
+pub fn condition_number_with_vectors / with_vectors_baseline, with_vectors_sse2, with_vectors_avx
+(j: &Matrix) -> Option<(f64, [f64; 6], [f64; 6])> {
     let inverse_transposed = inverse_transposed(j)?;
     let mut reduction = Reduction::default();
     let [largest, inverse_largest] = largest_eigenvalues([gram(j), gram(&inverse_transposed)], &mut reduction)?;
@@ -63,6 +69,7 @@ pub fn condition_number_with_vectors(j: &Matrix) -> Option<(f64, [f64; 6], [f64;
     }
     let [top, bottom] = [0, 1].map(|l| reduction.top_eigenvector(l));
     Some((condition, top?, bottom?))
+}
 }
 
 /// λ_max of each symmetric positive semidefinite matrix, proven to [`CERTIFIED`]; None
@@ -372,12 +379,14 @@ fn eigenvalues_above(diagonal: &[f64; 6], squares: &[f64; 5], bound: f64) -> usi
     sturm_pivots(diagonal, squares, bound).iter().filter(|&&d| d > 0.0).count()
 }
 
+avx_dispatched! {
 /// An upper bound on σ_max/σ_min from J and |det J| (the forces' solve has it), at least 1.93
 /// times the condition number: with G = JᵀJ, λ_max ≤ tr G and the other five eigenvalues'
 /// product is at most (tr G/5)⁵ (the mean bounds the geometric mean), so
 /// λ_min ≥ det G/(tr G/5)⁵ and κ ≤ ‖J‖_F⁶/(5^(5/2)·|det J|). Infinite for a singular or
 /// non-finite J.
-pub fn condition_bound(j: &Matrix, determinant: f64) -> f64 {
+pub fn condition_bound / condition_bound_baseline, condition_bound_sse2, condition_bound_avx
+(j: &Matrix, determinant: f64) -> f64 {
     const FIVE_TO_FIVE_HALVES: f64 = 55.90169943749474;
     // Four sums side by side: a chain of 9 additions, not 36, on the step's path.
     let sums = j.as_flattened().chunks_exact(4).fold([0.0; 4], |mut sums, entries| {
@@ -393,6 +402,7 @@ pub fn condition_bound(j: &Matrix, determinant: f64) -> f64 {
     } else {
         f64::INFINITY
     }
+}
 }
 
 /// MᵀM: for a symmetric M, M².
@@ -536,5 +546,48 @@ mod tests {
         nan[0][0] = f64::NAN;
         assert_eq!(condition_number(&nan), None);
         assert_eq!(condition_bound(&nan, 1.0), f64::INFINITY);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx_and_baseline_builds_agree_bit_for_bit() {
+        if !crate::avx() {
+            eprintln!("no AVX on this CPU: only the baseline build runs here");
+            return;
+        }
+        let bits = |c: Option<(f64, [f64; 6], [f64; 6])>| {
+            c.map(|(c, u, v)| (c.to_bits(), u.map(f64::to_bits), v.map(f64::to_bits)))
+        };
+        // Singular values over ten decades, some repeated, and matrices of random entries.
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut proven, mut with_vectors) = (0, 0);
+        for k in 0..3000 {
+            let j = if k % 3 == 0 {
+                core::array::from_fn(|_| core::array::from_fn(|_| 2.0 * uniform() - 1.0))
+            } else {
+                let mut sigma: [f64; 6] = core::array::from_fn(|_| 10f64.powf(5.0 * (2.0 * uniform() - 1.0)));
+                if k % 3 == 2 {
+                    sigma[1] = sigma[0];
+                }
+                with_singular_values(sigma, 3.0 * uniform())
+            };
+            let condition = unsafe { condition_number_avx(&j) };
+            assert_eq!(condition.map(f64::to_bits), condition_number_baseline(&j).map(f64::to_bits), "matrix {k}");
+            let vectors = unsafe { with_vectors_avx(&j) };
+            assert_eq!(bits(vectors), bits(with_vectors_baseline(&j)), "matrix {k}");
+            let determinant = uniform();
+            let bound = unsafe { condition_bound_avx(&j, determinant) };
+            assert_eq!(bound.to_bits(), condition_bound_baseline(&j, determinant).to_bits(), "matrix {k}");
+            proven += usize::from(condition.is_some());
+            with_vectors += usize::from(vectors.is_some());
+        }
+        // Most are proven, so the comparison covers the whole method, not only its refusals.
+        assert!(proven > 2500 && with_vectors > 1500, "{proven} proven, {with_vectors} with vectors");
     }
 }

@@ -27,6 +27,41 @@ pub fn avx() -> bool {
     return false;
 }
 
+/// `pub fn name(..) body` built twice, for the baseline (`name_sse2`) and with AVX (`name_avx`),
+/// chosen at run time like the generated hot functions: the same operations in the same order
+/// (no FMA), so the same bits either way, in fewer instructions. `name_baseline` is the body,
+/// for a test to compare the builds.
+macro_rules! avx_dispatched {
+    ($(#[$attribute:meta])* pub fn $name:ident / $baseline:ident, $sse2:ident, $avx:ident
+        ($($argument:ident: $type:ty),*) -> $output:ty $body:block) => {
+        $(#[$attribute])*
+        #[inline]
+        pub fn $name($($argument: $type),*) -> $output {
+            #[cfg(target_arch = "x86_64")]
+            if $crate::avx() {
+                // SAFETY: the CPU has AVX.
+                return unsafe { $avx($($argument),*) };
+            }
+            $sse2($($argument),*)
+        }
+
+        #[inline(always)]
+        fn $baseline($($argument: $type),*) -> $output $body
+
+        #[inline(never)]
+        fn $sse2($($argument: $type),*) -> $output {
+            $baseline($($argument),*)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx")]
+        unsafe fn $avx($($argument: $type),*) -> $output {
+            $baseline($($argument),*)
+        }
+    };
+}
+pub(crate) use avx_dispatched;
+
 /// Why a state has no valid result; chains are 1-based.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PoseError {
