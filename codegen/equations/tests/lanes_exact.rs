@@ -166,8 +166,9 @@ fn the_elastic_equations_paired_and_one_lane_agree_bit_for_bit() {
 }
 
 /// The hot functions' two builds (see `generate`: the x86-64 baseline and AVX, chosen at run
-/// time) give the same bits: each rig's `evaluate` and `elastic_evaluate` on 10,000 states as
-/// above, and `slider_motion` and `elastic_acceleration` on the built rig's.
+/// time) give the same bits: each rig's `evaluate`, `evaluate_derivatives` and
+/// `elastic_evaluate` on 10,000 states as above, and `slider_motion` and
+/// `elastic_acceleration` on the built rig's.
 #[test]
 fn the_avx_and_baseline_builds_agree_bit_for_bit() {
     use common::skew_rig;
@@ -179,6 +180,8 @@ fn the_avx_and_baseline_builds_agree_bit_for_bit() {
     let (built, skew) = (common::built(), common::skew());
     compare(&built.rig, built_rig::evaluate, built_rig::evaluate_baseline);
     compare(&skew.rig, skew_rig::evaluate, skew_rig::evaluate_baseline);
+    compare_derivatives(&built.rig, built_rig::evaluate_derivatives, built_rig::evaluate_derivatives_baseline);
+    compare_derivatives(&skew.rig, skew_rig::evaluate_derivatives, skew_rig::evaluate_derivatives_baseline);
     compare_elastic(&built.rig, built_rig::elastic_evaluate, built_rig::elastic_evaluate_baseline);
     compare_elastic(&skew.rig, skew_rig::elastic_evaluate, skew_rig::elastic_evaluate_baseline);
 

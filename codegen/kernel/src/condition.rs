@@ -67,7 +67,9 @@ pub fn condition_number_with_vectors / with_vectors_baseline, with_vectors_sse2,
     if !reduction.separated() {
         return None;
     }
-    let [top, bottom] = [0, 1].map(|l| reduction.top_eigenvector(l));
+    // Each lane by name, not by `map`, `all` or `from_fn`: their closures are not inlined into
+    // the AVX build.
+    let (top, bottom) = (reduction.top_eigenvector(0), reduction.top_eigenvector(1));
     Some((condition, top?, bottom?))
 }
 }
@@ -174,10 +176,11 @@ impl Reduction {
     /// Whether each lane's largest eigenvalue is the only one above [`SEPARATION`] below it.
     #[inline(always)]
     fn separated(&self) -> bool {
-        (0..2).all(|l| {
+        let separated = |l: usize| {
             let (diagonal, squares) = self.tridiagonal.lane(l);
             eigenvalues_above(&diagonal, &squares, self.largest[l] * (1.0 - SEPARATION)) == 1
-        })
+        };
+        separated(0) && separated(1)
     }
 
     /// The unit eigenvector of lane `l`'s matrix A for its largest eigenvalue λ: inverse

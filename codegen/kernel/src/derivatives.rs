@@ -19,7 +19,7 @@ pub struct Derivatives {
 impl Derivatives {
     /// From J, Q and their derivatives (`generalized_force_derivatives[i][u]` = ∂Q_i/∂u);
     /// None if J is singular. Inlined, so that the generated arrays are built in place.
-    #[inline]
+    #[inline(always)]
     pub fn new(
         jacobian: [[f64; 6]; 6],
         generalized_force: [f64; 6],
@@ -31,7 +31,9 @@ impl Derivatives {
         let inverse = crate::solve::inverse_transposed(&jacobian)?;
         let columns: [[f64; 6]; 6] = core::array::from_fn(|c| core::array::from_fn(|r| inverse[r][c]));
         let forces = combination(&columns, &generalized_force);
-        let force_derivatives = core::array::from_fn(|u| {
+        // A loop, not `array::from_fn`: its closure would not be inlined into an AVX build.
+        let mut force_derivatives = [[0.0; 6]; 24];
+        for (u, derivative) in force_derivatives.iter_mut().enumerate() {
             let mut rhs: [f64; 6] = core::array::from_fn(|i| generalized_force_derivatives[i][u]);
             if u < 6 {
                 let through_jacobian = combination(&jacobian_derivatives[u], &forces);
@@ -39,8 +41,8 @@ impl Derivatives {
                     *r -= t;
                 }
             }
-            combination(&columns, &rhs)
-        });
+            *derivative = combination(&columns, &rhs);
+        }
         Some(Derivatives { jacobian, jacobian_derivatives, motion, forces, force_derivatives })
     }
 }

@@ -336,7 +336,7 @@ pub fn emit(
     let emitter = Emitter { pairing: derivative_pairing, ..emitter };
     let derivative_roots: Vec<Expr> =
         jacobian.iter().chain(&eq.generalized_force).copied().chain(derivatives.roots()).collect();
-    let derivatives_fn = emitter.function(
+    let derivatives_fn = emitter.dispatched_function(
         &FunctionSpec {
             signature: rigid_signature("evaluate_derivatives", quote!(Result<Derivatives, PoseError>)),
             doc: " The derivatives of the slider motion and forces with respect to the 24 inputs (pose, rate, acceleration, load), by forward mode on the equations' DAG; the forces' through the solve (see `Derivatives`).",
