@@ -442,10 +442,9 @@ fn extrapolated(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6], lead: f64) ->
 }
 
 /// `sensitivity` = ∂unknowns/∂knowns · `seed` (or with `adjoint` its transpose applied), from
-/// `matrix`, the unknowns' rows and the knowns' columns.
-fn contract<const COLUMNS: usize, const N: usize>(
-    matrix: &[[f64; COLUMNS]],
-    rows: impl Iterator<Item = usize> + Clone,
+/// the unknowns' rows of the derivative table and the knowns' columns.
+fn contract<'a, const COLUMNS: usize, const N: usize>(
+    rows: impl Iterator<Item = &'a [f64; COLUMNS]> + Clone,
     (columns, knowns): (&Places<N>, &[u32]),
     (seed, sensitivity): (&[f64], &mut [f64]),
     adjoint: bool,
@@ -454,7 +453,7 @@ fn contract<const COLUMNS: usize, const N: usize>(
     if adjoint {
         for (out, &known) in sensitivity.iter_mut().zip(knowns) {
             let column = column(known);
-            *out = rows.clone().zip(seed).map(|(row, s)| matrix[row][column] * s).sum();
+            *out = rows.clone().zip(seed).map(|(row, s)| row[column] * s).sum();
         }
         return;
     }
@@ -466,12 +465,12 @@ fn contract<const COLUMNS: usize, const N: usize>(
     };
     let first = column(known);
     for (out, row) in sensitivity.iter_mut().zip(rows.clone()) {
-        *out = matrix[row][first] * s;
+        *out = row[first] * s;
     }
     for (&known, &s) in terms {
         let column = column(known);
         for (out, row) in sensitivity.iter_mut().zip(rows.clone()) {
-            *out += matrix[row][column] * s;
+            *out += row[column] * s;
         }
     }
 }
@@ -484,6 +483,9 @@ struct RowsOf {
     refs: [u32; ROWS_REMEMBERED],
     rows: [u8; ROWS_REMEMBERED],
     len: usize,
+    /// The remembered rows follow each other (all the outputs in order, say): they are read
+    /// as one slice of the table.
+    consecutive: bool,
 }
 
 /// The longest list of unknowns remembered (a longer one is looked up each time).
@@ -491,7 +493,7 @@ const ROWS_REMEMBERED: usize = 64;
 
 impl Default for RowsOf {
     fn default() -> Self {
-        RowsOf { refs: [0; ROWS_REMEMBERED], rows: [NONE; ROWS_REMEMBERED], len: 0 }
+        RowsOf { refs: [0; ROWS_REMEMBERED], rows: [NONE; ROWS_REMEMBERED], len: 0, consecutive: false }
     }
 }
 
@@ -520,6 +522,9 @@ impl RowsOf {
                     *row = rows.of(vr);
                 }
                 self.len = unknowns.len();
+                let first = usize::from(self.rows[0]);
+                self.consecutive = !unknowns.is_empty()
+                    && self.rows[..self.len].iter().zip(first..).all(|(&row, expected)| usize::from(row) == expected);
             }
         }
         unknown_reference(columns, knowns, names, what[1])
@@ -535,12 +540,15 @@ impl RowsOf {
         adjoint: bool,
     ) {
         let knowns = (columns, knowns);
-        if unknowns.len() <= ROWS_REMEMBERED {
-            let remembered = self.rows[..unknowns.len()].iter().map(|&row| row as usize);
-            contract(matrix, remembered, knowns, (seed, sensitivity), adjoint);
+        if unknowns.len() > ROWS_REMEMBERED {
+            let looked_up = unknowns.iter().map(|&vr| &matrix[rows.of(vr) as usize]);
+            contract(looked_up, knowns, (seed, sensitivity), adjoint);
+        } else if self.consecutive {
+            let first = usize::from(self.rows[0]);
+            contract(matrix[first..first + unknowns.len()].iter(), knowns, (seed, sensitivity), adjoint);
         } else {
-            let looked_up = unknowns.iter().map(|&vr| rows.of(vr) as usize);
-            contract(matrix, looked_up, knowns, (seed, sensitivity), adjoint);
+            let remembered = self.rows[..unknowns.len()].iter().map(|&row| &matrix[row as usize]);
+            contract(remembered, knowns, (seed, sensitivity), adjoint);
         }
     }
 }

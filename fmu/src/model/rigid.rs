@@ -109,12 +109,27 @@ fn condition_gradient(jacobian: &[[f64; 6]; 6], derivatives: &[[[f64; 6]; 6]; 6]
     let dot = |a: &[f64; 6], b: &[f64; 6]| -> f64 { (0..6).map(|k| a[k] * b[k]).sum() };
     let (j_largest, j_smallest) = (times(jacobian, &largest), times(jacobian, &smallest));
     let (largest_squared, smallest_squared) = (dot(&j_largest, &j_largest), dot(&j_smallest, &j_smallest));
-    std::array::from_fn(|k| {
-        let dj = &derivatives[k];
-        let relative = dot(&j_largest, &times(dj, &largest)) / largest_squared
-            - dot(&j_smallest, &times(dj, &smallest)) / smallest_squared;
-        condition * relative
-    })
+    // (J·v)ᵀ·∂J·v = Σ_rc (J·v)_r·v_c·∂J_rc: one weight matrix for both terms, then a sum of 36
+    // products for each k.
+    let (a, b) =
+        (j_largest.map(|x| condition * x / largest_squared), j_smallest.map(|x| condition * x / smallest_squared));
+    let weights: [[f64; 6]; 6] =
+        std::array::from_fn(|r| std::array::from_fn(|c| a[r] * largest[c] - b[r] * smallest[c]));
+    let mut gradient = [0.0; 6];
+    for (g, dj) in gradient.iter_mut().zip(derivatives) {
+        // Four sums side by side, which vectorize.
+        let sums = dj.as_flattened().chunks_exact(4).zip(weights.as_flattened().chunks_exact(4)).fold(
+            [0.0; 4],
+            |mut sums, (d, w)| {
+                for l in 0..4 {
+                    sums[l] += d[l] * w[l];
+                }
+                sums
+            },
+        );
+        *g = (sums[0] + sums[1]) + (sums[2] + sums[3]);
+    }
+    gradient
 }
 
 // The slider outputs are adjacent in the table, in the rows' order.
@@ -532,7 +547,7 @@ mod tests {
     /// The unknowns' remembered rows give the derivatives a list too long to remember gives, and
     /// a list that differs from the remembered one only in one reference is checked again.
     #[test]
-    fn remembered_unknowns_give_the_same_derivatives_and_a_changed_list_is_checked() {
+    fn remembered_unknowns_in_any_order_give_the_same_derivatives_and_a_changed_list_is_checked() {
         let mut rng = SplitMix64::new(3);
         let mut model = at(&random_motion(&rig(), &mut rng), None);
         let outputs: Vec<u32> = (0..24)
@@ -553,6 +568,16 @@ mod tests {
                     short.iter().map(|d| d.to_bits()).collect::<Vec<_>>()
                 );
             }
+            // Remembered rows that do not follow each other (the outputs' own do).
+            let reversed: Vec<u32> = outputs.iter().rev().copied().collect();
+            let mut backwards = vec![0.0; reversed.len()];
+            model.derivative((&reversed, &[known]), &[1.0], &mut backwards, false).unwrap();
+            model.derivative((&reversed, &[known]), &[1.0], &mut backwards, false).unwrap();
+            backwards.reverse();
+            assert_eq!(
+                backwards.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
+                short.iter().map(|d| d.to_bits()).collect::<Vec<_>>()
+            );
         }
         let mut changed = outputs.clone();
         changed[7] = rigid::TABLE.range(Key::Load).start as u32;
