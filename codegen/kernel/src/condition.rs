@@ -127,12 +127,12 @@ impl Tridiagonal {
     }
 }
 
-/// What the eigenvectors need of the reduction: each lane's reflections H_K = I − β·v·vᵀ as
-/// (v, β), `[K][lane]` (T = H₃H₂H₁H₀·A·H₀H₁H₂H₃), T's off-diagonal itself (its signs matter),
+/// What the eigenvectors need of the reduction: the reflections H_K = I − β·v·vᵀ as (v, β),
+/// `[K]`, both lanes side by side (T = H₃H₂H₁H₀·A·H₀H₁H₂H₃), T's off-diagonal itself (its signs matter),
 /// and once proven T with its largest eigenvalues.
 #[derive(Default)]
 struct Reduction {
-    reflections: [[([f64; 6], f64); 2]; 4],
+    reflections: [([[f64; 2]; 6], [f64; 2]); 4],
     off_diagonal: [[f64; 2]; 5],
     tridiagonal: Tridiagonal,
     /// λ_max of each lane of T (a fraction of the original matrix's trace).
@@ -142,14 +142,14 @@ struct Reduction {
 /// Where the reduction hands its pieces: kept for the eigenvectors ([`Reduction`]), dropped
 /// for the eigenvalues alone (`()`, and then nothing is stored).
 trait Reduced {
-    fn record(&mut self, k: usize, lane: usize, reflection: ([f64; 6], f64), off_diagonal: f64);
+    fn record(&mut self, k: usize, reflection: ([[f64; 2]; 6], [f64; 2]), off_diagonal: [f64; 2]);
     fn record_last(&mut self, off_diagonal: [f64; 2]);
     fn record_spectrum(&mut self, t: &Tridiagonal, largest: [f64; 2]);
 }
 
 impl Reduced for () {
     #[inline(always)]
-    fn record(&mut self, _: usize, _: usize, _: ([f64; 6], f64), _: f64) {}
+    fn record(&mut self, _: usize, _: ([[f64; 2]; 6], [f64; 2]), _: [f64; 2]) {}
     #[inline(always)]
     fn record_last(&mut self, _: [f64; 2]) {}
     #[inline(always)]
@@ -158,9 +158,9 @@ impl Reduced for () {
 
 impl Reduced for Reduction {
     #[inline(always)]
-    fn record(&mut self, k: usize, lane: usize, reflection: ([f64; 6], f64), off_diagonal: f64) {
-        self.reflections[k][lane] = reflection;
-        self.off_diagonal[k][lane] = off_diagonal;
+    fn record(&mut self, k: usize, reflection: ([[f64; 2]; 6], [f64; 2]), off_diagonal: [f64; 2]) {
+        self.reflections[k] = reflection;
+        self.off_diagonal[k] = off_diagonal;
     }
     #[inline(always)]
     fn record_last(&mut self, off_diagonal: [f64; 2]) {
@@ -225,7 +225,7 @@ impl Reduction {
             return None;
         }
         // A·(H₀H₁H₂H₃·y) = λ·(H₀H₁H₂H₃·y).
-        for (v, beta) in self.reflections.iter().rev().map(|lanes| lanes[l]) {
+        for (v, beta) in self.reflections.iter().rev().map(|(v, beta)| (v.map(|e| e[l]), beta[l])) {
             let along = beta * dot(&v, &y);
             for (y, v) in y.iter_mut().zip(v) {
                 *y -= along * v;
@@ -260,43 +260,52 @@ fn tridiagonal(mut a: [[[f64; 2]; 6]; 6], reduced: &mut impl Reduced) -> Tridiag
 #[allow(clippy::needless_range_loop)] // rows and columns by index
 fn reflect<const K: usize>(a: &mut [[[f64; 2]; 6]; 6], t: &mut Tridiagonal, reduced: &mut impl Reduced) {
     let first = K + 1;
-    for l in 0..2 {
-        // The trailing block, symmetric from its lower triangle.
-        let block = |r: usize, c: usize| a[r.max(c)][r.min(c)][l];
-        let mut x = [0.0; 6];
-        for r in first..6 {
-            x[r] = a[r][K][l];
-        }
-        let norm_squared = tree_sum(core::array::from_fn(|r| x[r] * x[r]));
-        let ax: [f64; 6] =
-            core::array::from_fn(
-                |r| if r < first { 0.0 } else { tree_sum(core::array::from_fn(|c| block(r, c) * x[c])) },
-            );
-        let xax = tree_sum(core::array::from_fn(|r| x[r] * ax[r]));
-        let norm = f64::sqrt(norm_squared);
-        // v = x + sign(x₀)·‖x‖·e, so |v|² = 2‖x‖(‖x‖ + |x₀|): no cancellation.
-        let alpha = -norm.copysign(x[first]);
-        let beta = if norm > 0.0 { 1.0 / (norm * (norm + x[first].abs())) } else { 0.0 };
-        t.diagonal[K][l] = a[K][K][l];
-        t.squares[K][l] = norm_squared;
-        let mut v = x;
-        v[first] -= alpha;
-        reduced.record(K, l, (v, beta), alpha);
-        // vᵀA·v = xᵀA·x − 2α·(A·x)ₑ + α²·Aₑₑ.
-        let vav = xax - alpha * (2.0 * ax[first] - alpha * block(first, first));
-        let half = 0.5 * beta * beta * vav;
-        let mut w = [0.0; 6];
-        for r in first..6 {
-            // p = β·(A·x − α·A·e).
-            let p = beta * (ax[r] - alpha * block(r, first));
-            w[r] = p - half * v[r];
-        }
-        for r in first..6 {
-            for c in first..=r {
-                a[r][c][l] -= v[r] * w[c] + w[r] * v[c];
-            }
+    // The trailing block, symmetric from its lower triangle.
+    let block = |a: &[[[f64; 2]; 6]; 6], r: usize, c: usize| a[r.max(c)][r.min(c)];
+    let mut x = [[0.0; 2]; 6];
+    for r in first..6 {
+        x[r] = a[r][K];
+    }
+    let norm_squared = lanes(|l| tree_sum(six(|r| x[r][l] * x[r][l])));
+    let ax: [[f64; 2]; 6] =
+        six(|r| if r < first { [0.0; 2] } else { lanes(|l| tree_sum(six(|c| block(a, r, c)[l] * x[c][l]))) });
+    let xax = lanes(|l| tree_sum(six(|r| x[r][l] * ax[r][l])));
+    let norm = lanes(|l| f64::sqrt(norm_squared[l]));
+    // v = x + sign(x₀)·‖x‖·e, so |v|² = 2‖x‖(‖x‖ + |x₀|): no cancellation.
+    let alpha = lanes(|l| -norm[l].copysign(x[first][l]));
+    let beta = lanes(|l| if norm[l] > 0.0 { 1.0 / (norm[l] * (norm[l] + x[first][l].abs())) } else { 0.0 });
+    t.diagonal[K] = a[K][K];
+    t.squares[K] = norm_squared;
+    let mut v = x;
+    v[first] = lanes(|l| v[first][l] - alpha[l]);
+    reduced.record(K, (v, beta), alpha);
+    // vᵀA·v = xᵀA·x − 2α·(A·x)ₑ + α²·Aₑₑ.
+    let vav = lanes(|l| xax[l] - alpha[l] * (2.0 * ax[first][l] - alpha[l] * block(a, first, first)[l]));
+    let half = lanes(|l| 0.5 * beta[l] * beta[l] * vav[l]);
+    let mut w = [[0.0; 2]; 6];
+    for r in first..6 {
+        // p = β·(A·x − α·A·e).
+        w[r] = lanes(|l| beta[l] * (ax[r][l] - alpha[l] * block(a, r, first)[l]) - half[l] * v[r][l]);
+    }
+    for r in first..6 {
+        for c in first..=r {
+            a[r][c] = lanes(|l| a[r][c][l] - (v[r][l] * w[c][l] + w[r][l] * v[c][l]));
         }
     }
+}
+
+/// Both lanes of a quantity, each by the same expression: side by side in one block of code,
+/// where they vectorize.
+#[inline(always)]
+fn lanes(lane: impl Fn(usize) -> f64) -> [f64; 2] {
+    [lane(0), lane(1)]
+}
+
+/// `core::array::from_fn` for six entries, always inlined (`from_fn` is not inlined into the
+/// AVX build).
+#[inline(always)]
+fn six<T>(entry: impl Fn(usize) -> T) -> [T; 6] {
+    [entry(0), entry(1), entry(2), entry(3), entry(4), entry(5)]
 }
 
 /// Σ values as a balanced tree: three additions deep instead of five.
