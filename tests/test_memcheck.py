@@ -1,6 +1,7 @@
 """valgrind memcheck of a whole FMI call sequence in C (tests/c/memcheck_sequence.c) for each
-interface: instantiate, initialize, 50 steps, FMU states (one freed, two left for FreeInstance),
-serialize and deserialize, free. No invalid access, no definitely or indirectly lost byte."""
+interface: instantiate, initialize, 50 steps, a directional derivative, FMU states (one freed,
+two left for FreeInstance), serialize and deserialize, free. No invalid access, no definitely
+or indirectly lost byte, and no instruction valgrind cannot decode (an AVX build can have one)."""
 
 import os
 import shutil

@@ -1,5 +1,7 @@
-/* One FMI call sequence for valgrind: instantiate, initialize, steps, FMU states (one freed,
- * one copied by serialization, both others left for FreeInstance to free), free.
+/* One FMI call sequence for valgrind: instantiate, initialize, steps, the forces' derivatives
+ * with respect to the pitch (which compute every output's, the condition number's included),
+ * FMU states (one freed, one copied by serialization, both others left for FreeInstance to
+ * free), free.
  *   sequence fmi2-cs|fmi2-me|fmi3-cs LIBRARY TOKEN VR_PITCH VR_PITCH_DOT VR_F1
  * (the six forces' value references are consecutive, one group of the signal table). */
 #include <stdbool.h>
@@ -32,6 +34,9 @@ static int fmi2(const char *token, int type) {
         }
         OK(get_real(c, forces, 6, out));
     }
+    double seed = 1.0;
+    OK(((int (*)(Instance, const unsigned *, size_t, const unsigned *, size_t, const double *, double *))fn(
+        "fmi2GetDirectionalDerivative"))(c, forces, 6, refs, 1, &seed, out));
     void *kept = NULL, *freed = NULL, *copy = NULL;
     OK(((int (*)(Instance, void **))fn("fmi2GetFMUstate"))(c, &kept));
     OK(((int (*)(Instance, void **))fn("fmi2GetFMUstate"))(c, &freed));
@@ -68,6 +73,9 @@ static int fmi3(const char *token) {
         OK(step(c, 1e-3 * k, 1e-3, true, &event, &terminate, &early, &last));
         OK(get(c, forces, 6, out, 6));
     }
+    double seed = 1.0;
+    OK(((int (*)(Instance, const unsigned *, size_t, const unsigned *, size_t, const double *, size_t, double *,
+                 size_t))fn("fmi3GetDirectionalDerivative"))(c, forces, 6, refs, 1, &seed, 1, out, 6));
     void *kept = NULL, *copy = NULL;
     OK(((int (*)(Instance, void **))fn("fmi3GetFMUState"))(c, &kept));
     size_t size = 0;

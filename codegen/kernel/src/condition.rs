@@ -53,13 +53,15 @@ fn condition_from(largest: f64, inverse_largest: f64) -> Option<f64> {
     Some((largest * inverse_largest).sqrt()).filter(|c| 16.0 * f64::EPSILON * c < 1.0)
 }
 
-avx_dispatched! {
 /// [`condition_number`] with the unit right singular vectors v of σ_max and σ_min, for the
 /// derivative dκ/κ = (J·v_max)ᵀ·dJ·v_max/σ_max² − (J·v_min)ᵀ·dJ·v_min/σ_min²: the top
 /// eigenvectors of JᵀJ and of J⁻¹J⁻ᵀ = (JᵀJ)⁻¹. None also where either top eigenvalue is not
 /// [`SEPARATION`] above the next: there the vector, and the derivative, are not determined.
-pub fn condition_number_with_vectors / with_vectors_baseline, with_vectors_sse2, with_vectors_avx
-(j: &Matrix) -> Option<(f64, [f64; 6], [f64; 6])> {
+///
+/// Only the baseline build: an AVX one, for about a third fewer instructions, had `vmovq`
+/// between registers in the form that valgrind 3.19 (Debian 12) cannot decode, and stopped
+/// the importer under valgrind.
+pub fn condition_number_with_vectors(j: &Matrix) -> Option<(f64, [f64; 6], [f64; 6])> {
     let inverse_transposed = inverse_transposed(j)?;
     let mut reduction = Reduction::default();
     let [largest, inverse_largest] = largest_eigenvalues([gram(j), gram(&inverse_transposed)], &mut reduction)?;
@@ -67,11 +69,8 @@ pub fn condition_number_with_vectors / with_vectors_baseline, with_vectors_sse2,
     if !reduction.separated() {
         return None;
     }
-    // Each lane by name, not by `map`, `all` or `from_fn`: their closures are not inlined into
-    // the AVX build.
-    let (top, bottom) = (reduction.top_eigenvector(0), reduction.top_eigenvector(1));
+    let [top, bottom] = reduction.top_eigenvectors();
     Some((condition, top?, bottom?))
-}
 }
 
 /// λ_max of each symmetric positive semidefinite matrix, proven to [`CERTIFIED`]; None
@@ -83,28 +82,24 @@ fn largest_eigenvalues(matrices: [Matrix; 2], reduced: &mut impl Reduced) -> Opt
         return None;
     }
     // Scaled so that λ_max lies in [1/6, 1]: nothing in the recurrences overflows.
-    let mut lanes = [[[0.0; 2]; 6]; 6];
+    let mut scaled = [[[0.0; 2]; 6]; 6];
     for (l, (a, trace)) in matrices.iter().zip(trace).enumerate() {
         let scale = 1.0 / trace;
         for r in 0..6 {
             for c in 0..6 {
-                lanes[r][c][l] = a[r][c] * scale;
+                scaled[r][c][l] = a[r][c] * scale;
             }
         }
     }
-    let tridiagonal = tridiagonal(lanes, reduced);
+    let tridiagonal = tridiagonal(scaled, reduced);
     // Laguerre converges cubically: after a step of 1e-5 the estimate is good to about 1e-15
     // and usually proven; if not, the steps go on until they stop shrinking.
     let mut estimate = samuelson_bound(&tridiagonal);
     for until in [1e-5, 2.0 * f64::EPSILON] {
         estimate = laguerre_from_above(&tridiagonal, estimate, until);
-        let proven = (0..2).all(|l| {
-            let (diagonal, squares) = tridiagonal.lane(l);
-            let x = estimate[l];
-            all_below(&diagonal, &squares, x * (1.0 + CERTIFIED))
-                && !all_below(&diagonal, &squares, x * (1.0 - CERTIFIED))
-        });
-        if proven {
+        let above = all_below(&tridiagonal, lanes(|l| estimate[l] * (1.0 + CERTIFIED)));
+        let below = all_below(&tridiagonal, lanes(|l| estimate[l] * (1.0 - CERTIFIED)));
+        if above == [true; 2] && below == [false; 2] {
             reduced.record_spectrum(&tridiagonal, estimate);
             return Some([estimate[0] * trace[0], estimate[1] * trace[1]]);
         }
@@ -117,14 +112,6 @@ fn largest_eigenvalues(matrices: [Matrix; 2], reduced: &mut impl Reduced) -> Opt
 struct Tridiagonal {
     diagonal: [[f64; 2]; 6],
     squares: [[f64; 2]; 5],
-}
-
-impl Tridiagonal {
-    /// Lane `l`'s diagonal and off-diagonal squares.
-    #[inline(always)]
-    fn lane(&self, l: usize) -> ([f64; 6], [f64; 5]) {
-        (self.diagonal.map(|d| d[l]), self.squares.map(|b| b[l]))
-    }
 }
 
 /// What the eigenvectors need of the reduction: the reflections H_K = I − β·v·vᵀ as (v, β),
@@ -176,63 +163,62 @@ impl Reduction {
     /// Whether each lane's largest eigenvalue is the only one above [`SEPARATION`] below it.
     #[inline(always)]
     fn separated(&self) -> bool {
-        let separated = |l: usize| {
-            let (diagonal, squares) = self.tridiagonal.lane(l);
-            eigenvalues_above(&diagonal, &squares, self.largest[l] * (1.0 - SEPARATION)) == 1
-        };
-        separated(0) && separated(1)
+        eigenvalues_above(&self.tridiagonal, lanes(|l| self.largest[l] * (1.0 - SEPARATION))) == [1; 2]
     }
 
-    /// The unit eigenvector of lane `l`'s matrix A for its largest eigenvalue λ: inverse
+    /// The unit eigenvector of each lane's matrix A for its largest eigenvalue λ: inverse
     /// iteration on T with the shift σ = λ·(1 + 2·CERTIFIED), above every eigenvalue, so that
     /// σ·I − T = L·D·Lᵀ needs no pivoting, then the reflections back to A. None unless the
     /// residual |T·y − λ·y| is at most [`RESIDUAL`]·λ·|y|, which bounds the vector's error by
-    /// RESIDUAL over the relative gap to the next eigenvalue.
+    /// RESIDUAL over the relative gap to the next eigenvalue. Both lanes side by side.
     #[inline(always)]
-    fn top_eigenvector(&self, l: usize) -> Option<[f64; 6]> {
-        let (diagonal, squares) = self.tridiagonal.lane(l);
-        let off = self.off_diagonal.map(|e| e[l]);
-        let largest = self.largest[l];
-        let shift = largest * (1.0 + 2.0 * CERTIFIED);
+    #[allow(clippy::needless_range_loop)] // rows by index
+    fn top_eigenvectors(&self) -> [Option<[f64; 6]>; 2] {
+        let Tridiagonal { diagonal, squares } = &self.tridiagonal;
+        let (off, largest) = (&self.off_diagonal, self.largest);
+        let shift = lanes(|l| largest[l] * (1.0 + 2.0 * CERTIFIED));
         // The pivots' inverses: products, not divisions, in the loops below.
-        let mut inverse_pivots = [1.0 / (shift - diagonal[0]); 6];
-        let mut multipliers = [0.0; 5];
+        let mut inverse_pivots = [lanes(|l| 1.0 / (shift[l] - diagonal[0][l])); 6];
+        let mut multipliers = [[0.0; 2]; 5];
         for i in 1..6 {
-            multipliers[i - 1] = -off[i - 1] * inverse_pivots[i - 1];
-            inverse_pivots[i] = 1.0 / (shift - diagonal[i] - squares[i - 1] * inverse_pivots[i - 1]);
+            multipliers[i - 1] = lanes(|l| -off[i - 1][l] * inverse_pivots[i - 1][l]);
+            inverse_pivots[i] =
+                lanes(|l| 1.0 / (shift[l] - diagonal[i][l] - squares[i - 1][l] * inverse_pivots[i - 1][l]));
         }
         // From all ones: the residual check catches the contrived T orthogonal to them.
-        let mut y = [1.0; 6];
+        let mut y = [[1.0; 2]; 6];
         for _ in 0..INVERSE_STEPS {
             for i in 1..6 {
-                y[i] -= multipliers[i - 1] * y[i - 1];
+                y[i] = lanes(|l| y[i][l] - multipliers[i - 1][l] * y[i - 1][l]);
             }
             for i in 0..6 {
-                y[i] *= inverse_pivots[i];
+                y[i] = lanes(|l| y[i][l] * inverse_pivots[i][l]);
             }
             for i in (0..5).rev() {
-                y[i] -= multipliers[i] * y[i + 1];
+                y[i] = lanes(|l| y[i][l] - multipliers[i][l] * y[i + 1][l]);
             }
         }
-        let residual: [f64; 6] = core::array::from_fn(|i| {
-            let below = if i > 0 { off[i - 1] * y[i - 1] } else { 0.0 };
-            let above = if i < 5 { off[i] * y[i + 1] } else { 0.0 };
-            below + (diagonal[i] - largest) * y[i] + above
+        let residual = six(|i| {
+            lanes(|l| {
+                let below = if i > 0 { off[i - 1][l] * y[i - 1][l] } else { 0.0 };
+                let above = if i < 5 { off[i][l] * y[i + 1][l] } else { 0.0 };
+                below + (diagonal[i][l] - largest[l]) * y[i][l] + above
+            })
         });
-        let within = dot(&residual, &residual) <= (RESIDUAL * largest).powi(2) * dot(&y, &y);
         // Also false for NaN.
-        if !within {
-            return None;
-        }
+        let within =
+            |l: usize| dot_lane(&residual, &residual, l) <= (RESIDUAL * largest[l]).powi(2) * dot_lane(&y, &y, l);
+        let within = [within(0), within(1)];
         // A·(H₀H₁H₂H₃·y) = λ·(H₀H₁H₂H₃·y).
-        for (v, beta) in self.reflections.iter().rev().map(|(v, beta)| (v.map(|e| e[l]), beta[l])) {
-            let along = beta * dot(&v, &y);
-            for (y, v) in y.iter_mut().zip(v) {
-                *y -= along * v;
+        for (v, beta) in self.reflections.iter().rev() {
+            let along = lanes(|l| beta[l] * dot_lane(v, &y, l));
+            for k in 0..6 {
+                y[k] = lanes(|l| y[k][l] - along[l] * v[k][l]);
             }
         }
-        let length = dot(&y, &y).sqrt();
-        Some(y.map(|v| v / length))
+        let length = lanes(|l| dot_lane(&y, &y, l).sqrt());
+        let unit = |l: usize| within[l].then(|| six(|k| y[k][l] / length[l]));
+        [unit(0), unit(1)]
     }
 }
 
@@ -368,27 +354,31 @@ fn laguerre_from_above(t: &Tridiagonal, mut x: [f64; 2], until: f64) -> [f64; 2]
     x
 }
 
-/// The pivots of T − bound·I for the tridiagonal T (`diagonal`, off-diagonal `squares`): by
-/// Sylvester's law of inertia, as many are negative as T has eigenvalues below `bound`.
+/// The pivots of each lane's T − bound·I for the tridiagonal T: by Sylvester's law of inertia,
+/// as many are negative as T has eigenvalues below `bound`.
 #[inline(always)]
-fn sturm_pivots(diagonal: &[f64; 6], squares: &[f64; 5], bound: f64) -> [f64; 6] {
-    let mut pivots = [diagonal[0] - bound; 6];
+fn sturm_pivots(t: &Tridiagonal, bound: [f64; 2]) -> [[f64; 2]; 6] {
+    let mut pivots = [lanes(|l| t.diagonal[0][l] - bound[l]); 6];
     for i in 1..6 {
-        pivots[i] = diagonal[i] - bound - squares[i - 1] / pivots[i - 1];
+        pivots[i] = lanes(|l| t.diagonal[i][l] - bound[l] - t.squares[i - 1][l] / pivots[i - 1][l]);
     }
     pivots
 }
 
-/// Whether every eigenvalue of the tridiagonal matrix is below `bound` (false for NaN).
+/// Whether every eigenvalue of each lane's tridiagonal matrix is below `bound` (false for NaN).
 #[inline(always)]
-fn all_below(diagonal: &[f64; 6], squares: &[f64; 5], bound: f64) -> bool {
-    sturm_pivots(diagonal, squares, bound).iter().fold(true, |negative, &d| negative & (d < 0.0))
+fn all_below(t: &Tridiagonal, bound: [f64; 2]) -> [bool; 2] {
+    let pivots = sturm_pivots(t, bound);
+    let negative = |l: usize| pivots.iter().fold(true, |negative, d| negative & (d[l] < 0.0));
+    [negative(0), negative(1)]
 }
 
-/// How many eigenvalues of the tridiagonal matrix are above `bound`.
+/// How many eigenvalues of each lane's tridiagonal matrix are above `bound`.
 #[inline(always)]
-fn eigenvalues_above(diagonal: &[f64; 6], squares: &[f64; 5], bound: f64) -> usize {
-    sturm_pivots(diagonal, squares, bound).iter().filter(|&&d| d > 0.0).count()
+fn eigenvalues_above(t: &Tridiagonal, bound: [f64; 2]) -> [usize; 2] {
+    let pivots = sturm_pivots(t, bound);
+    let positive = |l: usize| pivots.iter().filter(|d| d[l] > 0.0).count();
+    [positive(0), positive(1)]
 }
 
 avx_dispatched! {
@@ -436,9 +426,10 @@ fn gram_row(m: &Matrix, r: usize) -> [f64; 6] {
     sum
 }
 
+/// x·y of lane `l` of two vectors of lanes, summed in order.
 #[inline(always)]
-fn dot(x: &[f64; 6], y: &[f64; 6]) -> f64 {
-    (0..6).fold(0.0, |sum, k| sum + x[k] * y[k])
+fn dot_lane(x: &[[f64; 2]; 6], y: &[[f64; 2]; 6], l: usize) -> f64 {
+    (0..6).fold(0.0, |sum, k| sum + x[k][l] * y[k][l])
 }
 
 #[cfg(test)]
@@ -513,7 +504,7 @@ mod tests {
 
     /// Each vector within `tolerance` of ± the expected unit vector.
     fn assert_near(got: &[f64; 6], expected: &[f64; 6], tolerance: f64) {
-        let sign = dot(got, expected).signum();
+        let sign = (0..6).map(|k| got[k] * expected[k]).sum::<f64>().signum();
         let error = (0..6).map(|k| (got[k] - sign * expected[k]).powi(2)).sum::<f64>().sqrt();
         assert!(error < tolerance, "{got:?} against {expected:?}: {error:e}");
     }
@@ -567,9 +558,6 @@ mod tests {
             eprintln!("no AVX on this CPU: only the baseline build runs here");
             return;
         }
-        let bits = |c: Option<(f64, [f64; 6], [f64; 6])>| {
-            c.map(|(c, u, v)| (c.to_bits(), u.map(f64::to_bits), v.map(f64::to_bits)))
-        };
         // Singular values over ten decades, some repeated, and matrices of random entries.
         let mut seed = 0x2545_f491_4f6c_dd1d_u64;
         let mut uniform = move || {
@@ -578,7 +566,7 @@ mod tests {
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
-        let (mut proven, mut with_vectors) = (0, 0);
+        let mut proven = 0;
         for k in 0..3000 {
             let j = if k % 3 == 0 {
                 core::array::from_fn(|_| core::array::from_fn(|_| 2.0 * uniform() - 1.0))
@@ -591,15 +579,12 @@ mod tests {
             };
             let condition = unsafe { condition_number_avx(&j) };
             assert_eq!(condition.map(f64::to_bits), condition_number_baseline(&j).map(f64::to_bits), "matrix {k}");
-            let vectors = unsafe { with_vectors_avx(&j) };
-            assert_eq!(bits(vectors), bits(with_vectors_baseline(&j)), "matrix {k}");
             let determinant = uniform();
             let bound = unsafe { condition_bound_avx(&j, determinant) };
             assert_eq!(bound.to_bits(), condition_bound_baseline(&j, determinant).to_bits(), "matrix {k}");
             proven += usize::from(condition.is_some());
-            with_vectors += usize::from(vectors.is_some());
         }
         // Most are proven, so the comparison covers the whole method, not only its refusals.
-        assert!(proven > 2500 && with_vectors > 1500, "{proven} proven, {with_vectors} with vectors");
+        assert!(proven > 2500, "{proven} proven");
     }
 }
