@@ -153,7 +153,17 @@ impl<L: Logger> Instance<L> {
 
     /// Brings the outputs up to date; Warning (logged, naming the input or chain) when the
     /// inputs have no valid solution.
+    #[inline]
     pub fn evaluate(&mut self, function: &str) -> Status {
+        // The usual read after a step: nothing to compute, no call.
+        if self.model.up_to_date() {
+            return if self.model.reachable() { Status::Ok } else { Status::Warning };
+        }
+        self.update_outputs(function)
+    }
+
+    #[inline(never)]
+    fn update_outputs(&mut self, function: &str) -> Status {
         match self.model.update() {
             Err(message) => {
                 self.log(Status::Warning, &format!("{function}: {message}; outputs keep their last valid values"));

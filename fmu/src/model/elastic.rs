@@ -304,6 +304,11 @@ impl ElasticModel {
         self.reachable
     }
 
+    #[inline]
+    pub fn up_to_date(&self) -> bool {
+        !self.dirty
+    }
+
     fn command(&self) -> Command {
         let [q, q_dot, q_ddot] =
             [Key::Pose, Key::PoseRate, Key::PoseAcceleration].map(|key| TABLE.read(&self.values, key));

@@ -127,6 +127,13 @@ impl Model {
         either!(self, m => m.reachable())
     }
 
+    /// Whether the outputs are those of the current inputs and parameters: `update` has nothing
+    /// to do.
+    #[inline]
+    pub fn up_to_date(&self) -> bool {
+        either!(self, m => m.up_to_date())
+    }
+
     /// Recomputes the outputs if anything changed: Err names why there are none (the Real
     /// outputs keep their last valid values); Ok(Some) is a notice (a slider left its stroke).
     pub fn update(&mut self) -> Result<Option<String>, String> {
@@ -287,10 +294,12 @@ fn settable(access: &[Access], vr: u32, settable: Settable) -> Result<bool, Acce
 /// a model's inputs or outputs): then one check and one copy serve them all.
 #[inline]
 fn consecutive(refs: &[u32]) -> Option<Range<usize>> {
-    let first = *refs.first()? as u64;
-    // Without a branch per reference.
-    let run = refs.iter().zip(first..).fold(true, |run, (&vr, expected)| run & (u64::from(vr) == expected));
-    run.then(|| first as usize..first as usize + refs.len())
+    let first = *refs.first()?;
+    // Without a branch per reference, in 32 bits, which vectorize. A run that would wrap
+    // past u32::MAX is none.
+    let run = refs.iter().zip(0u32..).fold(true, |run, (&vr, k)| run & (vr.wrapping_sub(k) == first));
+    let end = u64::from(first) + refs.len() as u64;
+    (run && end <= u64::from(u32::MAX) + 1).then_some(first as usize..end as usize)
 }
 
 /// Per index of `access`, how many Real signals come before it (N + 1 entries): a run of
@@ -656,4 +665,18 @@ fn check_platform(values: &[f64; 10]) -> Result<(), String> {
         };
         format!("{names}: {message}")
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::consecutive;
+
+    #[test]
+    fn consecutive_references_are_a_run_and_a_wrap_past_the_last_reference_is_not() {
+        assert_eq!(consecutive(&[5, 6, 7]), Some(5..8));
+        assert_eq!(consecutive(&[u32::MAX]), Some(u32::MAX as usize..u32::MAX as usize + 1));
+        for not_a_run in [&[][..], &[5, 7], &[6, 5], &[5, 6, 6], &[u32::MAX, 0], &[u32::MAX - 1, u32::MAX, 0]] {
+            assert_eq!(consecutive(not_a_run), None, "{not_a_run:?}");
+        }
+    }
 }

@@ -210,6 +210,11 @@ impl RigidModel {
         self.reachable
     }
 
+    #[inline]
+    pub fn up_to_date(&self) -> bool {
+        !self.dirty
+    }
+
     pub fn within_stroke(&self) -> bool {
         !self.outside_stroke.contains(&true)
     }
@@ -222,6 +227,21 @@ impl RigidModel {
         if !self.dirty {
             return Ok(None);
         }
+        #[cfg(target_arch = "x86_64")]
+        if psu6_equations::kernel::avx() {
+            return unsafe { self.evaluate_avx() };
+        }
+        self.evaluate_baseline()
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn evaluate_avx(&mut self) -> Result<Option<String>, String> {
+        self.evaluate_baseline()
+    }
+
+    #[inline(always)]
+    fn evaluate_baseline(&mut self) -> Result<Option<String>, String> {
         self.dirty = false;
         self.reachable = false;
         check_inputs(&TABLE, &self.values)?;
@@ -252,7 +272,9 @@ impl RigidModel {
         for (key, group) in OUTPUTS.iter().zip(outputs) {
             TABLE.write(&mut self.values, *key, group);
         }
-        self.jacobian = *jacobian;
+        // In two halves: each is copied inline, the whole (288 bytes) by a call to memcpy.
+        self.jacobian[..3].copy_from_slice(&jacobian[..3]);
+        self.jacobian[3..].copy_from_slice(&jacobian[3..]);
         self.condition_known = condition.is_some();
         self.derivatives_known = false;
         if let Some(condition) = condition {
@@ -266,6 +288,7 @@ impl RigidModel {
     /// What the generated functions read: the commanded motion extrapolated from the inputs'
     /// time to now, the acceleration, the load and the platform (borrowed where they are, not
     /// copied: this is the step's hot path).
+    #[inline(always)]
     fn arguments(&self) -> Arguments<'_> {
         let group = |key| -> &[f64; 6] { self.values[TABLE.range(key)].first_chunk().expect("six members") };
         let (q, q_dot, q_ddot) = (group(Key::Pose), group(Key::PoseRate), group(Key::PoseAcceleration));
