@@ -428,15 +428,22 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     })
 }
 
-/// Every variable is a scalar: as many values as value references.
+/// Every variable is a scalar: as many values as value references. Inlined, the error out of
+/// line: every Get and Set checks it.
+#[inline]
 fn scalars(instance: &Instance3, function: &str, nvr: usize, n_values: usize) -> Result<(), Status> {
     if n_values == nvr {
         Ok(())
     } else {
-        Err(instance.error(&format!(
-            "{function}: nValues = {n_values} but nValueReferences = {nvr} (all variables are scalars)"
-        )))
+        Err(not_scalars(instance, function, nvr, n_values))
     }
+}
+
+#[cold]
+#[inline(never)]
+fn not_scalars(instance: &Instance3, function: &str, nvr: usize, n_values: usize) -> Status {
+    instance
+        .error(&format!("{function}: nValues = {n_values} but nValueReferences = {nvr} (all variables are scalars)"))
 }
 
 #[no_mangle]
