@@ -142,13 +142,21 @@ impl<L: Logger> Instance<L> {
         Status::Error
     }
 
-    /// Error unless the instance is in one of the states of `mask`.
+    /// Error unless the instance is in one of the states of `mask`. Inlined, the error out of
+    /// line: every call checks it.
+    #[inline]
     pub fn check_state(&self, function: &str, mask: u32) -> Result<(), Status> {
         if self.state & mask != 0 {
             Ok(())
         } else {
-            Err(self.error(&format!("{function}: not allowed in {}", state::name(self.state))))
+            Err(self.not_allowed(function))
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn not_allowed(&self, function: &str) -> Status {
+        self.error(&format!("{function}: not allowed in {}", state::name(self.state)))
     }
 
     /// Brings the outputs up to date; Warning (logged, naming the input or chain) when the
