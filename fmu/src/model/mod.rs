@@ -586,7 +586,9 @@ impl<const N: usize> Places<N> {
     }
 }
 
-/// The first of `refs` that `places` has no row or column for (`NONE`), named.
+/// The first of `refs` that `places` has no row or column for (`NONE`), named. Inlined, the
+/// naming out of line: every derivative call checks its references.
+#[inline]
 fn unknown_reference<const N: usize>(
     places: &Places<N>,
     refs: &[u32],
@@ -597,9 +599,15 @@ fn unknown_reference<const N: usize>(
     if refs.iter().fold(true, |valid, &vr| valid & (places.of(vr) != NONE)) {
         return Ok(());
     }
+    Err(name_unknown_reference(places, refs, names, what))
+}
+
+#[cold]
+#[inline(never)]
+fn name_unknown_reference<const N: usize>(places: &Places<N>, refs: &[u32], names: &Table, what: &str) -> String {
     let vr = *refs.iter().find(|&&vr| places.of(vr) == NONE).expect("one is invalid");
     let name = names.name(vr as usize).map_or_else(|| format!("value reference {vr}"), |n| format!("`{n}`"));
-    Err(format!("{name} is not {what}"))
+    format!("{name} is not {what}")
 }
 
 /// No row or column in a derivative table.

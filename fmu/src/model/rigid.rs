@@ -222,7 +222,8 @@ impl RigidModel {
     /// Recomputes the outputs if anything changed. When that evaluation fails the Real outputs
     /// keep their last valid values, `reachable` is false and the message names the input or chain.
     /// A valid evaluation that takes a slider out of its stroke gives a notice naming the slider
-    /// and by how much, once per excursion.
+    /// and by how much, once per excursion. Inlined: most calls find nothing to do.
+    #[inline]
     pub fn update(&mut self) -> Result<Option<String>, String> {
         if !self.dirty {
             return Ok(None);
