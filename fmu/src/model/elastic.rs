@@ -461,8 +461,25 @@ impl ElasticModel {
     }
 
     /// A co-simulation step to `time`: the state integrated with the commanded motion
-    /// extrapolated from the step's start; the outputs are then those at `time`.
+    /// extrapolated from the step's start; the outputs are then those at `time`. Built for the
+    /// baseline and with AVX like the generated functions it calls (the same bits).
     pub fn step_to(&mut self, time: f64) -> Result<(), String> {
+        #[cfg(target_arch = "x86_64")]
+        if psu6_equations::kernel::avx() {
+            // SAFETY: the CPU has AVX.
+            return unsafe { self.step_to_avx(time) };
+        }
+        self.step_to_baseline(time)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn step_to_avx(&mut self, time: f64) -> Result<(), String> {
+        self.step_to_baseline(time)
+    }
+
+    #[inline(always)]
+    fn step_to_baseline(&mut self, time: f64) -> Result<(), String> {
         let span = time - self.time();
         // Inputs without a motion (NaN, out of reach): the state holds, time goes on, and the
         // evaluation after the step says why (Warning, reachable false), as in the rigid model.

@@ -126,6 +126,7 @@ pub const MAX_STEPS: usize = 100_000;
 /// whose state is the step's solution (the first stage of the next step): a caller that needs
 /// more than the derivative at the solution computes it there only. `h` is the first step
 /// tried and, on return, the step to try next. Returns the number of steps taken.
+#[inline(always)]
 pub fn integrate<const N: usize, E>(
     mut f: impl FnMut(f64, &[f64; N], bool, &mut [f64; N]) -> Result<(), E>,
     (t0, t1): (f64, f64),
