@@ -111,10 +111,10 @@ fn condition_gradient(jacobian: &[[f64; 6]; 6], derivatives: &[[[f64; 6]; 6]; 6]
     let (largest_squared, smallest_squared) = (dot(&j_largest, &j_largest), dot(&j_smallest, &j_smallest));
     // (J·v)ᵀ·∂J·v = Σ_rc (J·v)_r·v_c·∂J_rc: one weight matrix for both terms, then a sum of 36
     // products for each k.
-    let (a, b) =
+    let (on_largest, on_smallest) =
         (j_largest.map(|x| condition * x / largest_squared), j_smallest.map(|x| condition * x / smallest_squared));
     let weights: [[f64; 6]; 6] =
-        std::array::from_fn(|r| std::array::from_fn(|c| a[r] * largest[c] - b[r] * smallest[c]));
+        std::array::from_fn(|r| std::array::from_fn(|c| on_largest[r] * largest[c] - on_smallest[r] * smallest[c]));
     let mut gradient = [0.0; 6];
     for (g, dj) in gradient.iter_mut().zip(derivatives) {
         // Four sums side by side, which vectorize.
@@ -228,8 +228,11 @@ impl RigidModel {
         if !self.dirty {
             return Ok(None);
         }
+        // Built for the baseline and with AVX like the generated functions it calls (the same
+        // bits either way).
         #[cfg(target_arch = "x86_64")]
         if psu6_equations::kernel::avx() {
+            // SAFETY: the CPU has AVX.
             return unsafe { self.evaluate_avx() };
         }
         self.evaluate_baseline()
