@@ -305,9 +305,10 @@ fn tree_sum(v: [f64; 6]) -> f64 {
 /// eigenvalue the minors vanish.
 #[inline(always)]
 fn samuelson_bound(t: &Tridiagonal) -> [f64; 2] {
-    core::array::from_fn(|l| {
-        let s1 = tree_sum(t.diagonal.map(|d| d[l]));
-        let s2 = tree_sum(t.diagonal.map(|d| d[l] * d[l])) + 2.0 * t.squares.iter().fold(0.0, |sum, b| sum + b[l]);
+    lanes(|l| {
+        let s1 = tree_sum(six(|i| t.diagonal[i][l]));
+        let s2 = tree_sum(six(|i| t.diagonal[i][l] * t.diagonal[i][l]))
+            + 2.0 * t.squares.iter().fold(0.0, |sum, b| sum + b[l]);
         (s1 / 6.0 + (5.0 / 6.0 * (s2 - s1 * s1 / 6.0)).max(0.0).sqrt()) * (1.0 + 1e-9)
     })
 }
