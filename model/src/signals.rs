@@ -408,7 +408,7 @@ impl Table {
     /// everything finite, costs the check alone in a co-simulation step: no call, no search.
     #[inline]
     pub fn first_non_finite(&self, groups: &[(Key, &[f64])]) -> Option<(String, f64)> {
-        if groups.iter().all(|(_, values)| all_finite(values)) {
+        if groups.iter().fold(true, |finite, (_, values)| finite & all_finite(values)) {
             return None;
         }
         self.name_first_non_finite(groups)
@@ -428,10 +428,47 @@ impl Table {
     }
 }
 
+/// v − v: 0 for a finite v, NaN for ±∞ and NaN.
+#[inline(always)]
+#[allow(clippy::eq_op)] // the point: not 0 for ∞ and NaN
+fn zero_if_finite(v: f64) -> f64 {
+    v - v
+}
+
 /// Whether every value is finite: one pass without an early exit, so that it vectorizes.
+/// v − v is 0 exactly when v is finite (∞ − ∞ and NaN − NaN are NaN): floating-point
+/// operations, four lanes wide with AVX, where `is_finite` compares bits as integers, two wide.
 #[inline(always)]
 pub fn all_finite(values: &[f64]) -> bool {
-    values.iter().fold(true, |finite, v| finite & v.is_finite())
+    values.iter().fold(true, |finite, &v| finite & (zero_if_finite(v) == 0.0))
+}
+
+/// [`all_finite`] for a long run of values: the sums of v − v (0 or NaN) in four lanes, then
+/// one check of the four, where comparing each value packs the comparisons' results.
+#[inline(always)]
+pub fn all_finite_summed(values: &[f64]) -> bool {
+    let chunks = values.chunks_exact(4);
+    let rest = all_finite(chunks.remainder());
+    let mut sums = [0.0; 4];
+    for chunk in chunks {
+        for (sum, &v) in sums.iter_mut().zip(chunk) {
+            *sum += zero_if_finite(v);
+        }
+    }
+    rest & all_finite(&sums)
+}
+
+/// Whether every value of equally long `arrays` is finite: member by member, the sum over the
+/// arrays of v − v, then one check of those sums (see [`all_finite_summed`]).
+#[inline(always)]
+pub fn all_finite_arrays<const M: usize, const N: usize>(arrays: &[&[f64; M]; N]) -> bool {
+    let mut sums = [0.0; M];
+    for array in arrays {
+        for (sum, &v) in sums.iter_mut().zip(array.iter()) {
+            *sum += zero_if_finite(v);
+        }
+    }
+    all_finite(&sums)
 }
 
 fn axis_meaning(group: &Group, member: usize) -> String {
@@ -850,6 +887,35 @@ mod tests {
         assert_eq!(t.find("pitch_ddot"), Some(17));
         assert_eq!(names[62], "max_jacobian_condition");
         assert_eq!(t.name(63), None);
+    }
+
+    #[test]
+    fn the_finiteness_checks_are_is_finite_for_every_value() {
+        let finite = [0.0, -0.0, 1.0, -f64::MAX, f64::MAX, f64::MIN_POSITIVE, 5e-324, -5e-324];
+        let not = [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN];
+        for length in 0..=25 {
+            assert!(all_finite(&vec![f64::MAX; length]) && all_finite_summed(&vec![-f64::MAX; length]));
+            for position in 0..length {
+                for (value, expected) in finite.iter().map(|&v| (v, true)).chain(not.iter().map(|&v| (v, false))) {
+                    let mut values = vec![f64::MAX; length];
+                    values[position] = value;
+                    assert_eq!(all_finite(&values), expected, "{value} at {position} of {length}");
+                    assert_eq!(all_finite_summed(&values), expected, "summed: {value} at {position} of {length}");
+                }
+            }
+        }
+        let ones = [1.0; 6];
+        for array in 0..4 {
+            for member in 0..6 {
+                for (value, expected) in finite.iter().map(|&v| (v, true)).chain(not.iter().map(|&v| (v, false))) {
+                    let mut changed = [f64::MAX; 6];
+                    changed[member] = value;
+                    let mut arrays = [&ones; 4];
+                    arrays[array] = &changed;
+                    assert_eq!(all_finite_arrays(&arrays), expected, "{value} at {member} of array {array}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -11,7 +11,7 @@ use psu6_model::signals::{Access, Key};
 use super::integrator::{self, Stop};
 use super::{
     boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers, real_signal, state_body,
-    state_header, track_stroke, AccessError, Settable,
+    state_header, track_stroke, AccessError, OutsideStroke, Settable,
 };
 
 /// The outputs written at each evaluation, in table order.
@@ -26,7 +26,7 @@ pub struct ElasticModel {
     /// Every Real signal by index: time, inputs, outputs, states, parameters.
     values: [f64; elastic::SIGNALS],
     reachable: bool,
-    outside_stroke: [bool; 6],
+    outside_stroke: OutsideStroke,
     /// Inputs, states or parameters changed since the last evaluation.
     dirty: bool,
     /// The natural frequencies are those of the current state (computed when read).
@@ -67,7 +67,7 @@ impl Default for ElasticModel {
         ElasticModel {
             values,
             reachable: false,
-            outside_stroke: [false; 6],
+            outside_stroke: OutsideStroke::default(),
             dirty: true,
             frequencies_current: false,
             mass_matrix: [[0.0; 6]; 6],
@@ -718,7 +718,7 @@ impl ElasticModel {
     }
 
     pub fn get_boolean(&self, vr: u32) -> Result<bool, AccessError> {
-        boolean(&Self::ACCESS, vr, self.reachable, &self.outside_stroke)
+        boolean(&Self::ACCESS, vr, self.reachable, self.outside_stroke)
     }
 
     /// Bytes of the whole model, for serialized FMU states.
@@ -728,7 +728,7 @@ impl ElasticModel {
             bytes.extend_from_slice(&v.to_le_bytes());
         }
         bytes.extend([self.reachable, self.dirty, self.started].map(u8::from));
-        bytes.extend(self.outside_stroke.map(u8::from));
+        bytes.extend(self.outside_stroke.flags().map(u8::from));
         bytes
     }
 
@@ -744,7 +744,7 @@ impl ElasticModel {
         let [reachable, _, started, a, b, c, d, e, f] = read_flags::<9>(flags)?;
         // The mass matrix, natural frequencies and derivatives are evaluated again before they
         // are read, as the outputs.
-        let outside_stroke = [a, b, c, d, e, f];
+        let outside_stroke = OutsideStroke::from_flags([a, b, c, d, e, f]);
         Ok(ElasticModel {
             values,
             reachable,

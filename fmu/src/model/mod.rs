@@ -354,10 +354,10 @@ fn write_reals<const N: usize>(
 }
 
 /// Boolean signal `vr` of a model whose signals are `access`: `reachable` or `within_stroke`.
-fn boolean(access: &[Access], vr: u32, reachable: bool, outside_stroke: &[bool; 6]) -> Result<bool, AccessError> {
+fn boolean(access: &[Access], vr: u32, reachable: bool, outside_stroke: OutsideStroke) -> Result<bool, AccessError> {
     match access.get(vr as usize).map(|signal| signal.key) {
         Some(Key::Reachable) => Ok(reachable),
-        Some(Key::WithinStroke) => Ok(!outside_stroke.contains(&true)),
+        Some(Key::WithinStroke) => Ok(outside_stroke.none()),
         Some(_) => Err(AccessError::WrongType(vr)),
         None => Err(AccessError::Unknown(vr)),
     }
@@ -618,7 +618,7 @@ const NONE: u8 = u8::MAX;
 #[inline(always)]
 fn check_inputs(table: &Table, values: &[f64]) -> Result<(), String> {
     use signals::Key;
-    if signals::all_finite(&values[table.range(Key::Pose).start..table.range(Key::Load).end]) {
+    if signals::all_finite_summed(&values[table.range(Key::Pose).start..table.range(Key::Load).end]) {
         return Ok(());
     }
     let groups =
@@ -629,16 +629,51 @@ fn check_inputs(table: &Table, values: &[f64]) -> Result<(), String> {
     }
 }
 
+/// Which sliders are outside their stroke, one bit per slider (bit i for slider i + 1): a
+/// mask, so that tracking it in a step is a few comparisons and no byte packing.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct OutsideStroke(u8);
+
+impl OutsideStroke {
+    pub fn from_flags(flags: [bool; 6]) -> OutsideStroke {
+        OutsideStroke(flags.iter().rev().fold(0, |mask, &outside| mask << 1 | u8::from(outside)))
+    }
+
+    pub fn flags(self) -> [bool; 6] {
+        std::array::from_fn(|i| self.0 >> i & 1 == 1)
+    }
+
+    pub fn none(self) -> bool {
+        self.0 == 0
+    }
+}
+
+/// Each slider's stroke as bounds, ±∞ for a slider without one: no slider position (never
+/// NaN, the outputs are checked first) is outside those.
+const STROKE_BOUNDS: ([f64; 6], [f64; 6]) = {
+    let (mut low, mut high) = ([f64::NEG_INFINITY; 6], [f64::INFINITY; 6]);
+    let mut i = 0;
+    while i < 6 {
+        if let Some([l, h]) = psu6_equations::STROKES[i] {
+            (low[i], high[i]) = (l, h);
+        }
+        i += 1;
+    }
+    (low, high)
+};
+
 /// Updates which sliders are outside their stroke; a notice for those that just left it.
-#[inline]
-fn track_stroke(outside_stroke: &mut [bool; 6], time: f64, s: &[f64; 6]) -> Option<String> {
-    let strokes = psu6_equations::STROKES;
-    let outside: [bool; 6] =
-        std::array::from_fn(|i| strokes[i].is_some_and(|[low, high]| (s[i] < low) | (s[i] > high)));
-    let left = std::mem::replace(outside_stroke, outside);
+#[inline(always)]
+fn track_stroke(outside_stroke: &mut OutsideStroke, time: f64, s: &[f64; 6]) -> Option<String> {
+    let (low, high) = STROKE_BOUNDS;
+    let mut outside = 0;
+    for i in 0..6 {
+        outside |= u8::from((s[i] < low[i]) | (s[i] > high[i])) << i;
+    }
+    let left = std::mem::replace(outside_stroke, OutsideStroke(outside));
     // The usual case, no slider just left its stroke, builds no text.
-    if (0..6).any(|i| outside[i] && !left[i]) {
-        Some(stroke_notice(time, s, &outside, &left))
+    if outside & !left.0 != 0 {
+        Some(stroke_notice(time, s, &outside_stroke.flags(), &left.flags()))
     } else {
         None
     }
@@ -677,7 +712,37 @@ fn check_platform(values: &[f64; 10]) -> Result<(), String> {
 
 #[cfg(test)]
 mod tests {
-    use super::consecutive;
+    use super::{consecutive, track_stroke, OutsideStroke, STROKE_BOUNDS};
+
+    #[test]
+    fn the_stroke_mask_keeps_each_slider_and_notices_only_a_slider_that_just_left() {
+        for bits in 0..64u8 {
+            let flags: [bool; 6] = std::array::from_fn(|i| bits >> i & 1 == 1);
+            assert_eq!(OutsideStroke::from_flags(flags).flags(), flags);
+            assert_eq!(OutsideStroke::from_flags(flags).none(), bits == 0);
+        }
+        let (low, high) = STROKE_BOUNDS;
+        let inside: [f64; 6] = std::array::from_fn(|i| match psu6_equations::STROKES[i] {
+            Some([l, h]) => 0.5 * (l + h),
+            None => 0.0,
+        });
+        assert!(psu6_equations::STROKES.iter().any(Option::is_some), "the default rig has strokes");
+        let mut outside = OutsideStroke::default();
+        assert_eq!(track_stroke(&mut outside, 0.0, &inside), None);
+        for i in (0..6).filter(|&i| psu6_equations::STROKES[i].is_some()) {
+            for beyond in [low[i] - 1e-9, high[i] + 1e-9] {
+                let mut s = inside;
+                s[i] = beyond;
+                let notice = track_stroke(&mut outside, 1.0, &s).expect("a notice");
+                assert!(notice.contains(&format!("slider {} is", i + 1)), "{notice}");
+                assert_eq!(outside.flags().iter().filter(|&&f| f).count(), 1);
+                // Still outside: no second notice; back inside: none either.
+                assert_eq!(track_stroke(&mut outside, 2.0, &s), None);
+                assert_eq!(track_stroke(&mut outside, 3.0, &inside), None);
+                assert!(outside.none());
+            }
+        }
+    }
 
     #[test]
     fn consecutive_references_are_a_run_and_a_wrap_past_the_last_reference_is_not() {

@@ -4,13 +4,13 @@
 
 use super::{
     boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers, real_signal, state_body,
-    state_header, track_stroke, AccessError, Places, RowsOf, Settable, NONE,
+    state_header, track_stroke, AccessError, OutsideStroke, Places, RowsOf, Settable, NONE,
 };
 use nalgebra::Matrix6;
 use psu6_equations::kernel::condition;
 use psu6_equations::Solution;
 use psu6_model::signals::rigid::{self, TABLE};
-use psu6_model::signals::{Access, Key};
+use psu6_model::signals::{all_finite_arrays, Access, Key};
 
 /// The outputs the generated code returns, in table order (`jacobian_condition` comes from the
 /// Jacobian when it is read).
@@ -24,7 +24,7 @@ pub struct RigidModel {
     values: [f64; rigid::SIGNALS],
     reachable: bool,
     /// Which sliders were outside their stroke at the last valid evaluation.
-    outside_stroke: [bool; 6],
+    outside_stroke: OutsideStroke,
     /// The Jacobian of the last valid evaluation, and whether `values` holds its condition
     /// number yet (it is computed when read, or when the cheap bound cannot clear the pose).
     jacobian: [[f64; 6]; 6],
@@ -49,7 +49,7 @@ impl Default for RigidModel {
         RigidModel {
             values,
             reachable: false,
-            outside_stroke: [false; 6],
+            outside_stroke: OutsideStroke::default(),
             // Before a valid evaluation the output reads 0, like the others.
             jacobian: [[0.0; 6]; 6],
             condition_known: true,
@@ -167,10 +167,12 @@ const COLUMNS: Places<{ rigid::SIGNALS + 1 }> = Places::new({
 
 const REALS_BEFORE: [u16; rigid::SIGNALS + 1] = super::reals_before(&RigidModel::ACCESS);
 
-/// Why output `name` is not finite: a non-finite platform value, which the checked evaluation
-/// names, or inputs so large that the results overflow.
+/// Why an output of `outputs` (in [`OUTPUTS`]' order) is not finite: a non-finite platform
+/// value, which the checked evaluation names, or inputs so large that the results overflow.
 #[cold]
-fn non_finite_output(name: &str, a: &Arguments) -> String {
+fn non_finite_output(outputs: &[&[f64; 6]; 4], a: &Arguments) -> String {
+    let groups: [(Key, &[f64]); 4] = std::array::from_fn(|i| (OUTPUTS[i], &outputs[i][..]));
+    let name = TABLE.first_non_finite(&groups).map(|(name, _)| name).unwrap_or_default();
     match psu6_equations::evaluate(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform) {
         Err(e) => describe(&e),
         Ok(_) => format!("output {name} overflowed: the inputs are too large"),
@@ -216,7 +218,7 @@ impl RigidModel {
     }
 
     pub fn within_stroke(&self) -> bool {
-        !self.outside_stroke.contains(&true)
+        self.outside_stroke.none()
     }
 
     /// Recomputes the outputs if anything changed. When that evaluation fails the Real outputs
@@ -269,9 +271,8 @@ impl RigidModel {
         }
         let outputs = [s, s_dot, s_ddot, forces];
         // Finite inputs can still overflow (rates of 1e200, say): never report that as valid.
-        let groups: [(Key, &[f64]); 4] = std::array::from_fn(|i| (OUTPUTS[i], &outputs[i][..]));
-        if let Some((name, _)) = TABLE.first_non_finite(&groups) {
-            return Err(non_finite_output(&name, &a));
+        if !all_finite_arrays(&outputs) {
+            return Err(non_finite_output(&outputs, &a));
         }
         for (key, group) in OUTPUTS.iter().zip(outputs) {
             TABLE.write(&mut self.values, *key, group);
@@ -392,7 +393,7 @@ impl RigidModel {
     }
 
     pub fn get_boolean(&self, vr: u32) -> Result<bool, AccessError> {
-        boolean(&Self::ACCESS, vr, self.reachable, &self.outside_stroke)
+        boolean(&Self::ACCESS, vr, self.reachable, self.outside_stroke)
     }
 
     /// Bytes of the whole model, for serialized FMU states.
@@ -406,7 +407,7 @@ impl RigidModel {
             bytes.extend_from_slice(&v.to_le_bytes());
         }
         bytes.extend([self.reachable, self.dirty].map(u8::from));
-        bytes.extend(self.outside_stroke.map(u8::from));
+        bytes.extend(self.outside_stroke.flags().map(u8::from));
         bytes
     }
 
@@ -420,7 +421,7 @@ impl RigidModel {
         let [reachable, _, a, b, c, d, e, f] = read_flags::<8>(flags)?;
         // The Jacobian and derivatives are not stored: `dirty` has the outputs evaluated again
         // before a read.
-        let outside_stroke = [a, b, c, d, e, f];
+        let outside_stroke = OutsideStroke::from_flags([a, b, c, d, e, f]);
         Ok(RigidModel { values, reachable, dirty: true, outside_stroke, inputs_time, ..RigidModel::default() })
     }
 
