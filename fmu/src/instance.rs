@@ -555,6 +555,7 @@ pub unsafe fn instantiation_name(
 }
 
 /// Runs an exported function's body; a panic becomes `on_panic` and never unwinds into the host.
+#[inline(always)]
 pub fn guard<T>(on_panic: T, body: impl FnOnce() -> T) -> T {
     catch_unwind(AssertUnwindSafe(body)).unwrap_or(on_panic)
 }
@@ -736,5 +737,37 @@ impl<L: Logger> Instance<L> {
         } else {
             self.error(&format!("{function}: the FMU has no event indicators, got {n}"))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Which;
+
+    /// A logger whose messages panic: a panic from inside the library.
+    struct Panicking;
+
+    impl Logger for Panicking {
+        fn log(&self, _: &str, _: Status, _: &str, message: &str) {
+            panic!("the logger was called with {message:?}");
+        }
+    }
+
+    #[test]
+    fn a_panic_inside_an_exported_function_is_an_error_and_never_unwinds_out() {
+        let mut instance = Instance::new("panics".into(), Which::Rigid, Interface::CoSimulation, Panicking, true);
+        let pointer = &mut instance as *mut Instance<Panicking> as *mut c_void;
+        // Silence the default hook's report of the expected panics.
+        let hook = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        let from_the_body = unsafe { call::<Panicking>(pointer, "fmi2DoStep", state::ANY, |_| panic!("in the body")) };
+        // Not allowed in this state: the error goes to the logger, which panics.
+        let from_the_logger = unsafe { call::<Panicking>(pointer, "fmi2DoStep", state::STEP_MODE, |_| Status::Ok) };
+        let fine = unsafe { call::<Panicking>(pointer, "fmi2DoStep", state::ANY, |_| Status::Discard) };
+        std::panic::set_hook(hook);
+        assert_eq!(from_the_body, Status::Error as std::ffi::c_int);
+        assert_eq!(from_the_logger, Status::Error as std::ffi::c_int);
+        assert_eq!(fine, Status::Discard as std::ffi::c_int);
     }
 }
