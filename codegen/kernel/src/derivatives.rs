@@ -9,8 +9,8 @@ pub struct Derivatives {
     pub jacobian: [[f64; 6]; 6],
     /// `[k][i][j]`: ∂J_ij/∂q_k (J reads the pose only).
     pub jacobian_derivatives: [[[f64; 6]; 6]; 6],
-    /// Rows s₁…s₆, ṡ₁…ṡ₆, s̈₁…s̈₆; columns the inputs.
-    pub motion: [[f64; 24]; 18],
+    /// `[u][r]`: ∂/∂u of r = s₁…s₆, ṡ₁…ṡ₆, s̈₁…s̈₆ (by input, as the FMUs' tables).
+    pub motion: [[f64; 18]; 24],
     pub forces: [f64; 6],
     /// `[u][i]`: ∂F_i/∂u.
     pub force_derivatives: [[f64; 6]; 24],
@@ -18,17 +18,19 @@ pub struct Derivatives {
 
 impl Derivatives {
     /// From J, Q and their derivatives (`generalized_force_derivatives[i][u]` = ∂Q_i/∂u);
-    /// None if J is singular. Inlined, so that the generated arrays are built in place.
+    /// Err(`singular`) if J is singular. Inlined, so that the generated arrays are built in
+    /// place, and a Result, not an Option to convert: each move of these 6.7 kB is a memcpy.
     #[inline(always)]
-    pub fn new(
+    pub fn new<E>(
         jacobian: [[f64; 6]; 6],
         generalized_force: [f64; 6],
-        motion: [[f64; 24]; 18],
+        motion: [[f64; 18]; 24],
         jacobian_derivatives: [[[f64; 6]; 6]; 6],
         generalized_force_derivatives: [[f64; 24]; 6],
-    ) -> Option<Derivatives> {
+        singular: E,
+    ) -> Result<Derivatives, E> {
         // One straight-line inverse serves all 25 right-hand sides: a product each, no solve.
-        let inverse = crate::solve::inverse_transposed(&jacobian)?;
+        let Some(inverse) = crate::solve::inverse_transposed(&jacobian) else { return Err(singular) };
         let columns: [[f64; 6]; 6] = core::array::from_fn(|c| core::array::from_fn(|r| inverse[r][c]));
         let forces = combination(&columns, &generalized_force);
         // A loop, not `array::from_fn`: its closure would not be inlined into an AVX build.
@@ -43,7 +45,7 @@ impl Derivatives {
             }
             *derivative = combination(&columns, &rhs);
         }
-        Some(Derivatives { jacobian, jacobian_derivatives, motion, forces, force_derivatives })
+        Ok(Derivatives { jacobian, jacobian_derivatives, motion, forces, force_derivatives })
     }
 }
 

@@ -345,7 +345,9 @@ pub fn emit(
         |body| {
             let j = jacobian_tokens(body);
             let q = body.array(&eq.generalized_force);
-            let motion: Vec<TokenStream> = derivatives.motion.iter().map(|row| body.array(row)).collect();
+            // By input: a directional derivative reads one input's column as a slice.
+            let motion: Vec<TokenStream> =
+                (0..24).map(|u| body.array(&derivatives.motion.map(|row| row[u]))).collect();
             let dj: Vec<TokenStream> = derivatives
                 .jacobian
                 .iter()
@@ -356,7 +358,7 @@ pub fn emit(
                 .collect();
             let dq: Vec<TokenStream> = derivatives.generalized_force.iter().map(|row| body.array(row)).collect();
             quote! {
-                Derivatives::new(#j, #q, [#(#motion),*], [#(#dj),*], [#(#dq),*]).ok_or(PoseError::SingularJacobian)
+                Derivatives::new(#j, #q, [#(#motion),*], [#(#dj),*], [#(#dq),*], PoseError::SingularJacobian)
             }
         },
     );

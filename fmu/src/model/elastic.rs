@@ -74,7 +74,7 @@ impl Default for ElasticModel {
             started: false,
             inputs_time: 0.0,
             step_size: 0.0,
-            derivatives: ElasticOutputDerivatives([[0.0; COLUMNS]; ROWS_USED]),
+            derivatives: ElasticOutputDerivatives([[0.0; ROWS_USED]; COLUMNS]),
             derivatives_known: false,
             rows_of: super::RowsOf::default(),
             last_stage: None,
@@ -162,9 +162,10 @@ const DERIVATIVE_COLUMNS: super::Places<{ elastic::SIGNALS + 1 }> = super::Place
     columns
 });
 
-/// ∂(q̈, F, N, L, pose error, natural frequencies, q̇, q)/∂(states, inputs) of the elastic FMU.
+/// ∂(q̈, F, N, L, pose error, natural frequencies, q̇, q)/∂(states, inputs) of the elastic FMU,
+/// by column (state or input), as the rigid model's.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct ElasticOutputDerivatives([[f64; COLUMNS]; ROWS_USED]);
+struct ElasticOutputDerivatives([[f64; ROWS_USED]; COLUMNS]);
 
 impl ElasticOutputDerivatives {
     /// From the elastic equations' derivatives (knowns q, q̇, s, ṡ, s̈, load) and the rigid
@@ -176,23 +177,23 @@ impl ElasticOutputDerivatives {
         stiffness: f64,
         lead: f64,
     ) {
-        let rows = &mut self.0;
-        // A row over the elastic knowns, to the states and the inputs.
+        // Row by row, each output's derivatives along the elastic knowns carried to the states
+        // and the inputs; then stored by column.
+        let mut rows = [[0.0; COLUMNS]; ROWS_USED];
         let compose = |partial: &[f64; 36]| -> [f64; COLUMNS] {
             let mut row = [0.0; COLUMNS];
             row[..12].copy_from_slice(&partial[..12]);
-            for (m, motion) in rigid.motion.iter().enumerate() {
+            for m in 0..18 {
                 let p = partial[12 + m];
                 if p != 0.0 {
                     for u in 0..24 {
-                        row[12 + u] += p * motion[u];
+                        row[12 + u] += p * rigid.motion[u][m];
                     }
                 }
             }
             for k in 0..6 {
                 row[30 + k] += partial[30 + k];
             }
-            super::through_extrapolation(&mut row[12..], lead);
             row
         };
         for i in 0..6 {
@@ -200,26 +201,24 @@ impl ElasticOutputDerivatives {
             rows[6 + i] = compose(&elastic.forces[i]);
             rows[12 + i] = compose(&elastic.tensions[i]);
             // L: the rigid slider positions of the commanded pose.
-            let mut commanded = [0.0; COLUMNS];
-            commanded[12..].copy_from_slice(&rigid.motion[i]);
-            super::through_extrapolation(&mut commanded[12..], lead);
-            rows[18 + i] = commanded;
+            for u in 0..24 {
+                rows[18 + i][12 + u] = rigid.motion[u][i];
+            }
             // actual − commanded.
-            let mut error = [0.0; COLUMNS];
-            error[i] = 1.0;
-            error[12 + i] = -1.0;
-            super::through_extrapolation(&mut error[12..], lead);
-            rows[24 + i] = error;
+            rows[24 + i][i] = 1.0;
+            rows[24 + i][12 + i] = -1.0;
         }
         for (i, row) in frequency_derivatives(elastic, stiffness).iter().enumerate() {
             rows[30 + i] = compose(row);
         }
         for k in 0..6 {
-            rows[36 + k] = [0.0; COLUMNS];
             rows[36 + k][6 + k] = 1.0;
-            rows[42 + k] = [0.0; COLUMNS];
             rows[42 + k][k] = 1.0;
         }
+        for (c, column) in self.0.iter_mut().enumerate() {
+            *column = std::array::from_fn(|r| rows[r][c]);
+        }
+        super::through_extrapolation(&mut self.0[12..], lead);
     }
 }
 

@@ -424,17 +424,21 @@ fn describe(error: &PoseError) -> String {
     }
 }
 
-/// A row of derivatives with respect to the pose, rate and acceleration inputs (its first 18
-/// entries) of something computed from the motion extrapolated `lead` seconds: with
+/// A derivative table's columns (by input) for the pose, rate and acceleration inputs (its
+/// first 18) of what is computed from the motion extrapolated `lead` seconds: with
 /// q + q̇·τ + ½q̈·τ² and q̇ + q̈·τ the rate and acceleration also act through the pose and rate.
-fn through_extrapolation(row: &mut [f64], lead: f64) {
+fn through_extrapolation<const ROWS: usize>(columns: &mut [[f64; ROWS]], lead: f64) {
     if lead == 0.0 {
         return;
     }
+    let (pose, rest) = columns.split_at_mut(6);
+    let (rate, acceleration) = rest.split_at_mut(6);
     for k in 0..6 {
-        let (pose, rate) = (row[k], row[6 + k]);
-        row[6 + k] += lead * pose;
-        row[12 + k] += lead * (0.5 * lead * pose + rate);
+        for r in 0..ROWS {
+            let (p, v) = (pose[k][r], rate[k][r]);
+            rate[k][r] += lead * p;
+            acceleration[k][r] += lead * (0.5 * lead * p + v);
+        }
     }
 }
 
@@ -450,19 +454,80 @@ fn extrapolated(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6], lead: f64) ->
     )
 }
 
-/// `sensitivity` = ∂unknowns/∂knowns · `seed` (or with `adjoint` its transpose applied), from
-/// the unknowns' rows of the derivative table and the knowns' columns.
-fn contract<'a, const COLUMNS: usize, const N: usize>(
-    rows: impl Iterator<Item = &'a [f64; COLUMNS]> + Clone,
+/// The unknowns' rows in a derivative table's columns: a trait, so that each kind of list
+/// gets its own contraction, with no test of the kind inside the loops.
+trait Rows: Copy {
+    /// The row of each unknown in turn.
+    fn rows(self) -> impl Iterator<Item = usize>;
+
+    /// `out` = s·(the rows of `column`), or `out` += that.
+    #[inline(always)]
+    fn scaled_into(self, column: &[f64], s: f64, out: &mut [f64], accumulate: bool) {
+        let values = self.rows().map(|row| column[row]);
+        if accumulate {
+            out.iter_mut().zip(values).for_each(|(o, v)| *o += v * s);
+        } else {
+            out.iter_mut().zip(values).for_each(|(o, v)| *o = v * s);
+        }
+    }
+
+    /// Σ seedᵢ·(row i of `column`), in order.
+    #[inline(always)]
+    fn dot(self, column: &[f64], seed: &[f64]) -> f64 {
+        self.rows().zip(seed).map(|(row, s)| column[row] * s).sum()
+    }
+}
+
+/// Rows one after the other, from the first: a slice of each column, whose loops vectorize.
+#[derive(Clone, Copy)]
+struct Run(usize);
+
+impl Rows for Run {
+    fn rows(self) -> impl Iterator<Item = usize> {
+        self.0..
+    }
+
+    #[inline(always)]
+    fn scaled_into(self, column: &[f64], s: f64, out: &mut [f64], accumulate: bool) {
+        let values = &column[self.0..self.0 + out.len()];
+        if accumulate {
+            out.iter_mut().zip(values).for_each(|(o, v)| *o += v * s);
+        } else {
+            out.iter_mut().zip(values).for_each(|(o, v)| *o = v * s);
+        }
+    }
+}
+
+/// Rows remembered for a list of unknowns.
+impl Rows for &[u8] {
+    fn rows(self) -> impl Iterator<Item = usize> {
+        self.iter().map(|&row| usize::from(row))
+    }
+}
+
+/// Rows looked up at each call (more unknowns than are remembered).
+#[derive(Clone, Copy)]
+struct LookedUp<'a, const N: usize>(&'a [u32], &'a Places<N>);
+
+impl<const N: usize> Rows for LookedUp<'_, N> {
+    fn rows(self) -> impl Iterator<Item = usize> {
+        self.0.iter().map(|&vr| usize::from(self.1.of(vr)))
+    }
+}
+
+/// `sensitivity` = ∂unknowns/∂knowns · `seed` (or with `adjoint` its transpose applied), from a
+/// derivative table stored by column (input): the knowns' columns, the unknowns' rows of each.
+fn contract<const ROWS: usize, const N: usize>(
+    table: &[[f64; ROWS]],
+    rows: impl Rows,
     (columns, knowns): (&Places<N>, &[u32]),
     (seed, sensitivity): (&[f64], &mut [f64]),
     adjoint: bool,
 ) {
-    let column = |vr: u32| columns.of(vr) as usize;
+    let column = |vr: u32| &table[usize::from(columns.of(vr))][..];
     if adjoint {
         for (out, &known) in sensitivity.iter_mut().zip(knowns) {
-            let column = column(known);
-            *out = rows.clone().zip(seed).map(|(row, s)| row[column] * s).sum();
+            *out = rows.dot(column(known), seed);
         }
         return;
     }
@@ -472,15 +537,9 @@ fn contract<'a, const COLUMNS: usize, const N: usize>(
         sensitivity.fill(0.0);
         return;
     };
-    let first = column(known);
-    for (out, row) in sensitivity.iter_mut().zip(rows.clone()) {
-        *out = row[first] * s;
-    }
+    rows.scaled_into(column(known), s, sensitivity, false);
     for (&known, &s) in terms {
-        let column = column(known);
-        for (out, row) in sensitivity.iter_mut().zip(rows.clone()) {
-            *out += row[column] * s;
-        }
+        rows.scaled_into(column(known), s, sensitivity, true);
     }
 }
 
@@ -540,9 +599,9 @@ impl RowsOf {
     }
 
     /// [`contract`] for lists [`RowsOf::check`] has passed.
-    fn contract<const COLUMNS: usize, const N: usize>(
+    fn contract<const ROWS: usize, const N: usize>(
         &self,
-        matrix: &[[f64; COLUMNS]],
+        table: &[[f64; ROWS]],
         (rows, columns): (&Places<N>, &Places<N>),
         (unknowns, knowns): (&[u32], &[u32]),
         (seed, sensitivity): (&[f64], &mut [f64]),
@@ -550,14 +609,11 @@ impl RowsOf {
     ) {
         let knowns = (columns, knowns);
         if unknowns.len() > ROWS_REMEMBERED {
-            let looked_up = unknowns.iter().map(|&vr| &matrix[rows.of(vr) as usize]);
-            contract(looked_up, knowns, (seed, sensitivity), adjoint);
+            contract(table, LookedUp(unknowns, rows), knowns, (seed, sensitivity), adjoint);
         } else if self.consecutive {
-            let first = usize::from(self.rows[0]);
-            contract(matrix[first..first + unknowns.len()].iter(), knowns, (seed, sensitivity), adjoint);
+            contract(table, Run(usize::from(self.rows[0])), knowns, (seed, sensitivity), adjoint);
         } else {
-            let remembered = self.rows[..unknowns.len()].iter().map(|&row| &matrix[row as usize]);
-            contract(remembered, knowns, (seed, sensitivity), adjoint);
+            contract(table, &self.rows[..unknowns.len()], knowns, (seed, sensitivity), adjoint);
         }
     }
 }

@@ -53,7 +53,7 @@ impl Default for RigidModel {
             // Before a valid evaluation the output reads 0, like the others.
             jacobian: [[0.0; 6]; 6],
             condition_known: true,
-            derivatives: OutputDerivatives([[0.0; 24]; 25]),
+            derivatives: OutputDerivatives([[0.0; 25]; 24]),
             derivatives_known: false,
             rows_of: RowsOf::default(),
             dirty: true,
@@ -72,9 +72,10 @@ struct Arguments<'a> {
 }
 
 /// ∂y/∂u of the 25 Real outputs y (slider positions, velocities, accelerations, forces, the
-/// condition number) for the 24 inputs u, in table order.
+/// condition number) for the 24 inputs u, in table order, by input: `[u][y]`, so that a
+/// directional derivative along one input reads a slice.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct OutputDerivatives([[f64; 24]; 25]);
+struct OutputDerivatives([[f64; 25]; 24]);
 
 impl OutputDerivatives {
     /// From the generated derivatives at the extrapolated motion, `lead` seconds after the inputs
@@ -82,15 +83,23 @@ impl OutputDerivatives {
     /// through the pose and rate.
     /// Filled in place: it is large, and moving it costs more than filling it.
     fn fill(&mut self, d: &psu6_equations::Derivatives, lead: f64) {
-        let rows = &mut self.0;
-        rows[..18].copy_from_slice(&d.motion);
-        for (i, row) in rows[18..24].iter_mut().enumerate() {
-            *row = std::array::from_fn(|u| d.force_derivatives[u][i]);
+        let gradient = condition_gradient(&d.jacobian, &d.jacobian_derivatives);
+        for (u, column) in self.0.iter_mut().enumerate() {
+            // Entry by entry: `copy_from_slice` of these short rows is a call to memcpy each.
+            *column = std::array::from_fn(|y| match y {
+                0..18 => d.motion[u][y],
+                18..24 => d.force_derivatives[u][y - 18],
+                // κ reads the pose only.
+                _ => {
+                    if u < 6 {
+                        gradient[u]
+                    } else {
+                        0.0
+                    }
+                }
+            });
         }
-        rows[24][..6].copy_from_slice(&condition_gradient(&d.jacobian, &d.jacobian_derivatives));
-        for row in rows.iter_mut() {
-            super::through_extrapolation(row, lead);
-        }
+        super::through_extrapolation(&mut self.0, lead);
     }
 }
 
