@@ -53,15 +53,13 @@ fn condition_from(largest: f64, inverse_largest: f64) -> Option<f64> {
     Some((largest * inverse_largest).sqrt()).filter(|c| 16.0 * f64::EPSILON * c < 1.0)
 }
 
+avx_dispatched! {
 /// [`condition_number`] with the unit right singular vectors v of σ_max and σ_min, for the
 /// derivative dκ/κ = (J·v_max)ᵀ·dJ·v_max/σ_max² − (J·v_min)ᵀ·dJ·v_min/σ_min²: the top
 /// eigenvectors of JᵀJ and of J⁻¹J⁻ᵀ = (JᵀJ)⁻¹. None also where either top eigenvalue is not
 /// [`SEPARATION`] above the next: there the vector, and the derivative, are not determined.
-///
-/// Only the baseline build: an AVX one, for about a third fewer instructions, had `vmovq`
-/// between registers in the form that valgrind 3.19 (Debian 12) cannot decode, and stopped
-/// the importer under valgrind.
-pub fn condition_number_with_vectors(j: &Matrix) -> Option<(f64, [f64; 6], [f64; 6])> {
+pub fn condition_number_with_vectors / vectors_baseline, vectors_sse2, vectors_avx
+(j: &Matrix) -> Option<(f64, [f64; 6], [f64; 6])> {
     let inverse_transposed = inverse_transposed(j)?;
     let mut reduction = Reduction::default();
     let [largest, inverse_largest] = largest_eigenvalues([gram(j), gram(&inverse_transposed)], &mut reduction)?;
@@ -71,6 +69,7 @@ pub fn condition_number_with_vectors(j: &Matrix) -> Option<(f64, [f64; 6], [f64;
     }
     let [top, bottom] = reduction.top_eigenvectors();
     Some((condition, top?, bottom?))
+}
 }
 
 /// λ_max of each symmetric positive semidefinite matrix, proven to [`CERTIFIED`]; None
@@ -258,12 +257,15 @@ fn reflect<const K: usize>(a: &mut [[[f64; 2]; 6]; 6], t: &mut Tridiagonal, redu
     let xax = lanes(|l| tree_sum(six(|r| x[r][l] * ax[r][l])));
     let norm = lanes(|l| f64::sqrt(norm_squared[l]));
     // v = x + sign(x₀)·‖x‖·e, so |v|² = 2‖x‖(‖x‖ + |x₀|): no cancellation.
-    let alpha = lanes(|l| -norm[l].copysign(x[first][l]));
+    let minus_alpha = lanes(|l| norm[l].copysign(x[first][l]));
+    let alpha = lanes(|l| -minus_alpha[l]);
     let beta = lanes(|l| if norm[l] > 0.0 { 1.0 / (norm[l] * (norm[l] + x[first][l].abs())) } else { 0.0 });
     t.diagonal[K] = a[K][K];
     t.squares[K] = norm_squared;
     let mut v = x;
-    v[first] = lanes(|l| v[first][l] - alpha[l]);
+    // x + (−α), not x − α (the same bits): an AVX build pads a subtraction of α with zeros to
+    // four lanes by a `vmovq` that valgrind 3.19 cannot decode; an addition it pads with −0.
+    v[first] = lanes(|l| v[first][l] + minus_alpha[l]);
     reduced.record(K, (v, beta), alpha);
     // vᵀA·v = xᵀA·x − 2α·(A·x)ₑ + α²·Aₑₑ.
     let vav = lanes(|l| xax[l] - alpha[l] * (2.0 * ax[first][l] - alpha[l] * block(a, first, first)[l]));
@@ -567,7 +569,7 @@ mod tests {
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
-        let mut proven = 0;
+        let (mut proven, mut with_vectors_found) = (0, 0);
         for k in 0..3000 {
             let j = if k % 3 == 0 {
                 core::array::from_fn(|_| core::array::from_fn(|_| 2.0 * uniform() - 1.0))
@@ -584,8 +586,15 @@ mod tests {
             let bound = unsafe { condition_bound_avx(&j, determinant) };
             assert_eq!(bound.to_bits(), condition_bound_baseline(&j, determinant).to_bits(), "matrix {k}");
             proven += usize::from(condition.is_some());
+            let bits = |result: Option<(f64, [f64; 6], [f64; 6])>| {
+                result.map(|(c, top, bottom)| (c.to_bits(), top.map(f64::to_bits), bottom.map(f64::to_bits)))
+            };
+            let with_vectors = unsafe { vectors_avx(&j) };
+            assert_eq!(bits(with_vectors), bits(vectors_baseline(&j)), "matrix {k} with vectors");
+            with_vectors_found += usize::from(with_vectors.is_some());
         }
         // Most are proven, so the comparison covers the whole method, not only its refusals.
         assert!(proven > 2500, "{proven} proven");
+        assert!(with_vectors_found > 1500, "{with_vectors_found} with vectors");
     }
 }
