@@ -1,9 +1,11 @@
 """valgrind memcheck of a whole FMI call sequence in C (tests/c/memcheck_sequence.c) for each
 interface: instantiate, initialize, 50 steps, a directional derivative, FMU states (one freed,
 two left for FreeInstance), serialize and deserialize, free. No invalid access, no definitely
-or indirectly lost byte, and no instruction valgrind cannot decode (an AVX build can have one)."""
+or indirectly lost byte, and no instruction valgrind cannot decode (an AVX build can have one); and none in the
+whole library either, by its disassembly."""
 
 import os
+import re
 import shutil
 import subprocess
 import zipfile
@@ -46,3 +48,25 @@ def test_a_call_sequence_is_memcheck_clean(sequence, tmp_path, mode, fmu, member
                str(sequence), mode, str(library), description.guid, str(vr["pitch"]), str(vr["pitch_dot"]), str(vr["F1"])]
     result = subprocess.run(command, capture_output=True, text=True)
     assert result.returncode == 0, result.stderr[-4000:]
+
+
+BINARIES = sorted({(fmu, member) for _, fmu, member in CASES})
+
+
+@pytest.mark.parametrize("fmu,member", BINARIES, ids=[Path(m).name for _, m in BINARIES])
+def test_no_instruction_valgrind_cannot_decode_anywhere(tmp_path, fmu, member):
+    """The runs above cover the paths they take; this covers all code: valgrind 3.19 (Debian 12)
+    stops with SIGILL at `vmovq xmm, xmm` in its 66 0F D6 encoding, which an AVX build can
+    contain (the singular vectors' reflection once did)."""
+    if shutil.which("objdump") is None:
+        if os.environ.get("PSU6_REQUIRE_FMUS"):
+            pytest.fail("objdump (binutils) is missing")
+        pytest.skip("objdump is not installed")
+    library = tmp_path / "fmu.so"
+    with zipfile.ZipFile(fmu) as archive:
+        library.write_bytes(archive.read(member))
+    listing = subprocess.run(["objdump", "-d", str(library)], capture_output=True, text=True, check=True).stdout
+    undecodable = [line.strip() for line in listing.splitlines()
+                   if re.search(r"\t(c5 ..|c4 .. ..) d6 .. +\tvmovq +%xmm\d+,%xmm\d+", line)]
+    assert "vzeroupper" in listing, "no AVX code found: the check would pass vacuously"
+    assert not undecodable, undecodable[:5]
