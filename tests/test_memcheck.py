@@ -1,8 +1,8 @@
 """valgrind memcheck of a whole FMI call sequence in C (tests/c/memcheck_sequence.c) for each
 interface: instantiate, initialize, 50 steps, a directional derivative, FMU states (one freed,
 two left for FreeInstance), serialize and deserialize, free. No invalid access, no definitely
-or indirectly lost byte, and no instruction valgrind cannot decode (an AVX build can have one); and none in the
-whole library either, by its disassembly."""
+or indirectly lost byte, and no instruction valgrind cannot decode (an AVX build can have one),
+there or anywhere in the library (by its disassembly)."""
 
 import os
 import re
