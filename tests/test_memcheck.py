@@ -1,6 +1,6 @@
 """valgrind memcheck of a whole FMI call sequence in C (tests/c/memcheck_sequence.c) for each
-interface: instantiate, initialize, 50 steps, a directional derivative, FMU states (one freed,
-two left for FreeInstance), serialize and deserialize, free. No invalid access, no definitely
+interface: instantiate, initialize, 50 steps, directional (FMI 3: and adjoint) derivatives, FMU
+states (one freed, two left for FreeInstance), serialize and deserialize, free. No invalid access, no definitely
 or indirectly lost byte, and no instruction valgrind cannot decode (an AVX build can have one),
 there or anywhere in the library (by its disassembly)."""
 
@@ -19,9 +19,10 @@ from conftest import FMI2, FMI3, FMU_DIR
 HERE = Path(__file__).resolve().parent
 ELASTIC2, ELASTIC3 = FMU_DIR / "wind_tunnel_elastic.fmu", FMU_DIR / "wind_tunnel_elastic_fmi3.fmu"
 CASES = [("fmi2-cs", FMI2, "binaries/linux64/wind_tunnel.so"), ("fmi2-me", FMI2, "binaries/linux64/wind_tunnel.so"),
-         ("fmi3-cs", FMI3, "binaries/x86_64-linux/wind_tunnel.so"),
+         ("fmi3-cs", FMI3, "binaries/x86_64-linux/wind_tunnel.so"), ("fmi3-me", FMI3, "binaries/x86_64-linux/wind_tunnel.so"),
          ("fmi2-cs", ELASTIC2, "binaries/linux64/wind_tunnel_elastic.so"), ("fmi2-me", ELASTIC2, "binaries/linux64/wind_tunnel_elastic.so"),
-         ("fmi3-cs", ELASTIC3, "binaries/x86_64-linux/wind_tunnel_elastic.so")]
+         ("fmi3-cs", ELASTIC3, "binaries/x86_64-linux/wind_tunnel_elastic.so"),
+         ("fmi3-me", ELASTIC3, "binaries/x86_64-linux/wind_tunnel_elastic.so")]
 IDS = [f"{mode}-{'elastic' if 'elastic' in member else 'rigid'}" for mode, _, member in CASES]
 
 

@@ -1,8 +1,8 @@
-/* One FMI call sequence for valgrind: instantiate, initialize, steps, the forces' derivatives
- * with respect to the pitch (which compute every output's, the condition number's included),
- * FMU states (one freed, one copied by serialization, both others left for FreeInstance to
- * free), free.
- *   sequence fmi2-cs|fmi2-me|fmi3-cs LIBRARY TOKEN VR_PITCH VR_PITCH_DOT VR_F1
+/* One FMI call sequence for valgrind: instantiate, initialize, steps (model exchange: time
+ * set), the forces' derivatives with respect to the pitch (which compute every output's, the
+ * condition number's included; FMI 3 also the adjoint ones), FMU states (one freed, one copied
+ * by serialization, both others left for FreeInstance to free), free.
+ *   sequence fmi2-cs|fmi2-me|fmi3-cs|fmi3-me LIBRARY TOKEN VR_PITCH VR_PITCH_DOT VR_F1
  * (the six forces' value references are consecutive, one group of the signal table). */
 #include <stdbool.h>
 #include <string.h>
@@ -53,14 +53,29 @@ static int fmi2(const char *token, int type) {
     return 0;
 }
 
-static int fmi3(const char *token) {
-    Instance (*instantiate)(const char *, const char *, const char *, bool, bool, bool, bool, const unsigned *, size_t,
-                            void *, void (*)(void *, int, const char *, const char *), void *) =
-        fn("fmi3InstantiateCoSimulation");
-    Instance c = instantiate("valgrind", token, NULL, false, true, false, false, NULL, 0, NULL, logger3, NULL);
+static int fmi3(const char *token, int co_simulation) {
+    Instance c;
+    if (co_simulation) {
+        Instance (*instantiate)(const char *, const char *, const char *, bool, bool, bool, bool, const unsigned *,
+                                size_t, void *, void (*)(void *, int, const char *, const char *), void *) =
+            fn("fmi3InstantiateCoSimulation");
+        c = instantiate("valgrind", token, NULL, false, true, false, false, NULL, 0, NULL, logger3, NULL);
+    } else {
+        Instance (*instantiate)(const char *, const char *, const char *, bool, bool, void *,
+                                void (*)(void *, int, const char *, const char *)) =
+            fn("fmi3InstantiateModelExchange");
+        c = instantiate("valgrind", token, NULL, false, true, NULL, logger3);
+    }
     if (!c) return 3;
     OK(((int (*)(Instance, bool, double, double, bool, double))fn("fmi3EnterInitializationMode"))(c, false, 0, 0, false, 0));
     OK(((int (*)(Instance))fn("fmi3ExitInitializationMode"))(c));
+    if (!co_simulation) {
+        bool flags[5];
+        double next_event;
+        OK(((int (*)(Instance, bool *, bool *, bool *, bool *, bool *, double *))fn("fmi3UpdateDiscreteStates"))(
+            c, &flags[0], &flags[1], &flags[2], &flags[3], &flags[4], &next_event));
+        OK(((int (*)(Instance))fn("fmi3EnterContinuousTimeMode"))(c));
+    }
     int (*set)(Instance, const unsigned *, size_t, const double *, size_t) = fn("fmi3SetFloat64");
     int (*get)(Instance, const unsigned *, size_t, double *, size_t) = fn("fmi3GetFloat64");
     int (*step)(Instance, double, double, bool, bool *, bool *, bool *, double *) = fn("fmi3DoStep");
@@ -70,12 +85,18 @@ static int fmi3(const char *token) {
     for (int k = 0; k < 50; k++) {
         values[0] = 0.001 * k, values[1] = 0.1;
         OK(set(c, refs, 2, values, 2));
-        OK(step(c, 1e-3 * k, 1e-3, true, &event, &terminate, &early, &last));
+        if (co_simulation) {
+            OK(step(c, 1e-3 * k, 1e-3, true, &event, &terminate, &early, &last));
+        } else {
+            OK(((int (*)(Instance, double))fn("fmi3SetTime"))(c, 1e-3 * k));
+        }
         OK(get(c, forces, 6, out, 6));
     }
-    double seed = 1.0;
-    OK(((int (*)(Instance, const unsigned *, size_t, const unsigned *, size_t, const double *, size_t, double *,
-                 size_t))fn("fmi3GetDirectionalDerivative"))(c, forces, 6, refs, 1, &seed, 1, out, 6));
+    typedef int (*Derivative3)(Instance, const unsigned *, size_t, const unsigned *, size_t, const double *, size_t,
+                               double *, size_t);
+    double seed = 1.0, seeds[6] = {1, 2, 3, 4, 5, 6}, sensitivities[2];
+    OK(((Derivative3)fn("fmi3GetDirectionalDerivative"))(c, forces, 6, refs, 1, &seed, 1, out, 6));
+    OK(((Derivative3)fn("fmi3GetAdjointDerivative"))(c, forces, 6, refs, 2, seeds, 6, sensitivities, 2));
     void *kept = NULL, *copy = NULL;
     OK(((int (*)(Instance, void **))fn("fmi3GetFMUState"))(c, &kept));
     size_t size = 0;
@@ -91,12 +112,13 @@ static int fmi3(const char *token) {
 
 int main(int argc, char **argv) {
     if (argc != 7) {
-        fprintf(stderr, "usage: sequence fmi2-cs|fmi2-me|fmi3-cs LIBRARY TOKEN VR_PITCH VR_PITCH_DOT VR_F1\n");
+        fprintf(stderr, "usage: sequence fmi2-cs|fmi2-me|fmi3-cs|fmi3-me LIBRARY TOKEN VR_PITCH VR_PITCH_DOT VR_F1\n");
         return 2;
     }
     PITCH = (unsigned)atoi(argv[4]), PITCH_DOT = (unsigned)atoi(argv[5]), F1 = (unsigned)atoi(argv[6]);
     load(argv[2]);
-    int result = !strcmp(argv[1], "fmi3-cs") ? fmi3(argv[3]) : fmi2(argv[3], !strcmp(argv[1], "fmi2-cs") ? 1 : 0);
+    int fmi3_mode = !strncmp(argv[1], "fmi3", 4), co_simulation = !strcmp(argv[1] + 4, "-cs");
+    int result = fmi3_mode ? fmi3(argv[3], co_simulation) : fmi2(argv[3], co_simulation);
     dlclose(library);
     return result;
 }
