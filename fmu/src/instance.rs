@@ -598,7 +598,9 @@ pub unsafe fn slice_argument_mut<'a, T>(
 
 /// Checks a step and advances the model over it (see [`Model::step_to`]).
 pub fn do_step<L: Logger>(instance: &mut Instance<L>, function: &str, current: f64, step: f64) -> Status {
-    if !(step > 0.0 && step.is_finite()) {
+    // Finite as `step · 0 = 0` (NaN for ±∞ and NaN), not `is_finite()`: with the `> 0` LLVM
+    // makes that a chain of integer tests of the bits (30 instructions a step).
+    if !(step > 0.0 && step * 0.0 == 0.0) {
         return instance
             .error(&format!("{function}: the communication step size must be positive and finite, got {step}"));
     }
