@@ -136,6 +136,7 @@ def non_positive_or_out_of_sync_steps_are_errors():
     assert fmu.library.fmi2DoStep(c, 0.0, 0.0, 1) == ERROR
     assert fmu.library.fmi2DoStep(c, 0.0, -1e-3, 1) == ERROR
     assert fmu.library.fmi2DoStep(c, 0.0, math.nan, 1) == ERROR
+    assert fmu.library.fmi2DoStep(c, 0.0, math.inf, 1) == ERROR
     assert fmu.library.fmi2DoStep(c, 0.5, 1e-3, 1) == ERROR
     assert fmu.library.fmi2DoStep(c, 0.0, 1e-3, 1) == OK
     assert fmu.library.fmi2DoStep(c, 1e-3, 1e-3, 1) == OK
