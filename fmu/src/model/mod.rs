@@ -463,12 +463,7 @@ trait Rows: Copy {
     /// `out` = s·(the rows of `column`), or `out` += that.
     #[inline(always)]
     fn scaled_into(self, column: &[f64], s: f64, out: &mut [f64], accumulate: bool) {
-        let values = self.rows().map(|row| column[row]);
-        if accumulate {
-            out.iter_mut().zip(values).for_each(|(o, v)| *o += v * s);
-        } else {
-            out.iter_mut().zip(values).for_each(|(o, v)| *o = v * s);
-        }
+        scaled(self.rows().map(|row| column[row]), s, out, accumulate);
     }
 
     /// Σ seedᵢ·(row i of `column`), in order.
@@ -489,12 +484,17 @@ impl Rows for Run {
 
     #[inline(always)]
     fn scaled_into(self, column: &[f64], s: f64, out: &mut [f64], accumulate: bool) {
-        let values = &column[self.0..self.0 + out.len()];
-        if accumulate {
-            out.iter_mut().zip(values).for_each(|(o, v)| *o += v * s);
-        } else {
-            out.iter_mut().zip(values).for_each(|(o, v)| *o = v * s);
-        }
+        scaled(column[self.0..self.0 + out.len()].iter().copied(), s, out, accumulate);
+    }
+}
+
+/// `out` = s·`values`, or `out` += that.
+#[inline(always)]
+fn scaled(values: impl Iterator<Item = f64>, s: f64, out: &mut [f64], accumulate: bool) {
+    if accumulate {
+        out.iter_mut().zip(values).for_each(|(o, v)| *o += v * s);
+    } else {
+        out.iter_mut().zip(values).for_each(|(o, v)| *o = v * s);
     }
 }
 
