@@ -6,7 +6,7 @@
 use nalgebra::{Matrix6, Vector6};
 use psu6_equations::{ElasticSolution, SliderMotion};
 use psu6_model::signals::elastic::{self, TABLE};
-use psu6_model::signals::{Access, Key};
+use psu6_model::signals::{all_finite_arrays, Access, Key};
 
 use super::integrator::{self, Stop};
 use super::{
@@ -422,13 +422,15 @@ impl ElasticModel {
     ) -> Result<Option<String>, String> {
         let (q, _) = self.state();
         let pose_error = sub(&q, &command.q);
-        let outputs: [&[f64]; 5] = [&sliders.s, &solution.forces, &pose_error, &solution.tensions, &solution.q_ddot];
-        let groups: [(Key, &[f64]); 5] = std::array::from_fn(|i| (OUTPUTS[i], outputs[i]));
-        if let Some((name, _)) = TABLE.first_non_finite(&groups) {
+        let outputs = [&sliders.s, &solution.forces, &pose_error, &solution.tensions, &solution.q_ddot];
+        // As the rigid model's: one check of all, the name only for an output that overflowed.
+        if !all_finite_arrays(&outputs) {
+            let groups: [(Key, &[f64]); 5] = std::array::from_fn(|i| (OUTPUTS[i], &outputs[i][..]));
+            let name = TABLE.first_non_finite(&groups).map(|(name, _)| name).unwrap_or_default();
             return Err(format!("output {name} overflowed: the inputs or the state are too large"));
         }
-        for (key, group) in groups {
-            TABLE.write(&mut self.values, key, group);
+        for (key, group) in OUTPUTS.iter().zip(outputs) {
+            TABLE.write(&mut self.values, *key, group);
         }
         self.mass_matrix = solution.mass_matrix;
         self.frequencies_current = false;
