@@ -569,6 +569,9 @@ mod tests {
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
+        let bits = |result: Option<(f64, [f64; 6], [f64; 6])>| {
+            result.map(|(c, top, bottom)| (c.to_bits(), top.map(f64::to_bits), bottom.map(f64::to_bits)))
+        };
         let (mut proven, mut with_vectors_found) = (0, 0);
         for k in 0..3000 {
             let j = if k % 3 == 0 {
@@ -586,9 +589,6 @@ mod tests {
             let bound = unsafe { condition_bound_avx(&j, determinant) };
             assert_eq!(bound.to_bits(), condition_bound_baseline(&j, determinant).to_bits(), "matrix {k}");
             proven += usize::from(condition.is_some());
-            let bits = |result: Option<(f64, [f64; 6], [f64; 6])>| {
-                result.map(|(c, top, bottom)| (c.to_bits(), top.map(f64::to_bits), bottom.map(f64::to_bits)))
-            };
             let with_vectors = unsafe { vectors_avx(&j) };
             assert_eq!(bits(with_vectors), bits(vectors_baseline(&j)), "matrix {k} with vectors");
             with_vectors_found += usize::from(with_vectors.is_some());
