@@ -91,10 +91,10 @@ fn largest_eigenvalues(matrices: [Matrix; 2], reduced: &mut impl Reduced) -> Opt
         }
     }
     let tridiagonal = tridiagonal(scaled, reduced);
-    // Laguerre converges cubically: after a step of 1e-5 the estimate is good to about 1e-15
-    // and usually proven; if not, the steps go on until they stop shrinking.
-    let mut estimate = samuelson_bound(&tridiagonal);
-    for until in [1e-5, 2.0 * f64::EPSILON] {
+    // Laguerre converges cubically: after a step of 1e-4 the error is about its cube (here
+    // 1e-13 or less) and usually proven; if not, the steps go on until they stop shrinking.
+    let mut estimate = upper_bound(&tridiagonal);
+    for until in [1e-4, 2.0 * f64::EPSILON] {
         estimate = laguerre_from_above(&tridiagonal, estimate, until);
         let above = all_below(&tridiagonal, lanes(|l| estimate[l] * (1.0 + CERTIFIED)));
         let below = all_below(&tridiagonal, lanes(|l| estimate[l] * (1.0 - CERTIFIED)));
@@ -302,16 +302,27 @@ fn tree_sum(v: [f64; 6]) -> f64 {
     ((v[0] + v[1]) + (v[2] + v[3])) + (v[4] + v[5])
 }
 
-/// Laguerre's step from infinity, Samuelson's bound: λ_max ≤ S₁/6 + √(5/6·(S₂ − S₁²/6)) with
-/// S₁ = tr T, S₂ = tr T² (exact for one dominant or six equal eigenvalues), nudged up: at an
-/// eigenvalue the minors vanish.
+/// An upper bound on λ_max to start Laguerre from: the smaller of Samuelson's bound
+/// λ_max ≤ S₁/6 + √(5/6·(S₂ − S₁²/6)) (Laguerre's step from infinity; exact for one dominant
+/// or six equal eigenvalues) and S₄^¼ (the second eigenvalue's share enters only as its
+/// fourth power: about 1.5% above for these Jacobians, where Samuelson's is 10%, which saves
+/// a Laguerre step), Sₖ = tr Tᵏ; nudged up: at an eigenvalue the minors vanish.
 #[inline(always)]
-fn samuelson_bound(t: &Tridiagonal) -> [f64; 2] {
+fn upper_bound(t: &Tridiagonal) -> [f64; 2] {
     lanes(|l| {
-        let s1 = tree_sum(six(|i| t.diagonal[i][l]));
-        let s2 = tree_sum(six(|i| t.diagonal[i][l] * t.diagonal[i][l]))
-            + 2.0 * t.squares.iter().fold(0.0, |sum, b| sum + b[l]);
-        (s1 / 6.0 + (5.0 / 6.0 * (s2 - s1 * s1 / 6.0)).max(0.0).sqrt()) * (1.0 + 1e-9)
+        let (d, b) = (six(|i| t.diagonal[i][l]), t.squares.map(|b| b[l]));
+        let s1 = tree_sum(d);
+        let s2 = tree_sum(six(|i| d[i] * d[i])) + 2.0 * b.iter().fold(0.0, |sum, b| sum + b);
+        let samuelson = s1 / 6.0 + (5.0 / 6.0 * (s2 - s1 * s1 / 6.0)).max(0.0).sqrt();
+        // S₄ = ‖T²‖_F²: T² has the diagonal dᵢ² + bᵢ₋₁ + bᵢ, the first off-diagonal's squares
+        // bᵢ·(dᵢ + dᵢ₊₁)² and the second's bᵢ·bᵢ₊₁ (b the off-diagonal's squares).
+        let square_diagonal =
+            six(|i| d[i] * d[i] + (if i > 0 { b[i - 1] } else { 0.0 }) + (if i < 5 { b[i] } else { 0.0 }));
+        let first = six(|i| if i < 5 { b[i] * ((d[i] + d[i + 1]) * (d[i] + d[i + 1])) } else { 0.0 });
+        let second = six(|i| if i < 4 { b[i] * b[i + 1] } else { 0.0 });
+        let s4 =
+            tree_sum(six(|i| square_diagonal[i] * square_diagonal[i])) + 2.0 * (tree_sum(first) + tree_sum(second));
+        samuelson.min(s4.sqrt().sqrt()) * (1.0 + 1e-9)
     })
 }
 
@@ -340,10 +351,9 @@ fn laguerre_from_above(t: &Tridiagonal, mut x: [f64; 2], until: f64) -> [f64; 2]
             }
         }
         for l in 0..2 {
-            let inverse = 1.0 / p[l];
-            let g = d1[l] * inverse;
-            let h = g * g - d2[l] * inverse;
-            let step = 6.0 / (g + (5.0 * (6.0 * h - g * g)).max(0.0).sqrt());
+            // 6/(g + √(5·(6h − g²))) multiplied through by p: one division, not two in a chain.
+            let root = (5.0 * (5.0 * (d1[l] * d1[l]) - 6.0 * (d2[l] * p[l]))).max(0.0).sqrt();
+            let step = 6.0 * p[l] / (d1[l] + root.copysign(p[l]));
             // A NaN or zero step: x is an eigenvalue.
             if !converged[l] && step > 0.0 {
                 x[l] -= step;
@@ -368,12 +378,22 @@ fn sturm_pivots(t: &Tridiagonal, bound: [f64; 2]) -> [[f64; 2]; 6] {
     pivots
 }
 
-/// Whether every eigenvalue of each lane's tridiagonal matrix is below `bound` (false for NaN).
+/// Whether every eigenvalue of each lane's tridiagonal matrix is below `bound` (false for NaN):
+/// whether bound·I − T is positive definite, its leading minors qᵢ all positive (Sylvester).
+/// Their three-term recurrence has no division, so its chain is half as long as the pivots'
+/// (qᵢ/qᵢ₋₁); like the pivots it is backward stable: the computed signs are exact for a T
+/// within a few ε of each entry (of bound·I − T). At a zero minor, interlacing puts an
+/// eigenvalue at or above `bound`.
 #[inline(always)]
 fn all_below(t: &Tridiagonal, bound: [f64; 2]) -> [bool; 2] {
-    let pivots = sturm_pivots(t, bound);
-    let negative = |l: usize| pivots.iter().fold(true, |negative, d| negative & (d[l] < 0.0));
-    [negative(0), negative(1)]
+    let (mut minor, mut minor_before) = (lanes(|l| bound[l] - t.diagonal[0][l]), [1.0; 2]);
+    let mut positive = [minor[0] > 0.0, minor[1] > 0.0];
+    for i in 1..6 {
+        let next = lanes(|l| (bound[l] - t.diagonal[i][l]) * minor[l] - t.squares[i - 1][l] * minor_before[l]);
+        (minor_before, minor) = (minor, next);
+        positive = [positive[0] & (minor[0] > 0.0), positive[1] & (minor[1] > 0.0)];
+    }
+    positive
 }
 
 /// How many eigenvalues of each lane's tridiagonal matrix are above `bound`.
