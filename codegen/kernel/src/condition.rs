@@ -387,13 +387,14 @@ fn sturm_pivots(t: &Tridiagonal, bound: [f64; 2]) -> [[f64; 2]; 6] {
 #[inline(always)]
 fn all_below(t: &Tridiagonal, bound: [f64; 2]) -> [bool; 2] {
     let (mut minor, mut minor_before) = (lanes(|l| bound[l] - t.diagonal[0][l]), [1.0; 2]);
-    let mut positive = [minor[0] > 0.0, minor[1] > 0.0];
+    // The smallest minor, as a select that keeps a NaN (the recurrence carries one to the end).
+    let mut smallest = minor;
     for i in 1..6 {
         let next = lanes(|l| (bound[l] - t.diagonal[i][l]) * minor[l] - t.squares[i - 1][l] * minor_before[l]);
         (minor_before, minor) = (minor, next);
-        positive = [positive[0] & (minor[0] > 0.0), positive[1] & (minor[1] > 0.0)];
+        smallest = lanes(|l| if smallest[l] < minor[l] { smallest[l] } else { minor[l] });
     }
-    positive
+    [smallest[0] > 0.0, smallest[1] > 0.0]
 }
 
 /// How many eigenvalues of each lane's tridiagonal matrix are above `bound`.
@@ -489,6 +490,48 @@ mod tests {
 
     fn determinant(j: &Matrix) -> f64 {
         crate::solve_transposed(j, &[0.0; 6]).expect("regular").1
+    }
+
+    #[test]
+    fn the_minors_certificate_agrees_with_the_pivots_count() {
+        // Tridiagonal matrices of a few spectra, bounds just above, at and below each
+        // eigenvalue (located by bisection on the pivots' count): "all below" exactly when the
+        // pivots count no eigenvalue above; a NaN anywhere is never "all below".
+        let mut seed = 7u64;
+        let mut uniform = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..200 {
+            let mut t = Tridiagonal::default();
+            for i in 0..6 {
+                t.diagonal[i] = [uniform(), uniform()];
+            }
+            for i in 0..5 {
+                t.squares[i] = [uniform() * 0.1, 0.0];
+            }
+            let largest = lanes(|l| {
+                let (mut low, mut high) = (-1.0, 2.0);
+                for _ in 0..80 {
+                    let middle = 0.5 * (low + high);
+                    let above = eigenvalues_above(&t, [middle; 2]);
+                    if above[l] > 0 {
+                        low = middle
+                    } else {
+                        high = middle
+                    }
+                }
+                high
+            });
+            for factor in [1.0 + 1e-9, 1.0 + 1e-13, 1.0 - 1e-13, 1.0 - 1e-9, 0.5] {
+                let bound = lanes(|l| largest[l] * factor);
+                let expected = eigenvalues_above(&t, bound).map(|n| n == 0);
+                assert_eq!(all_below(&t, bound), expected, "{factor}: {:?}", t.diagonal);
+            }
+            let mut nan = t;
+            nan.diagonal[2][1] = f64::NAN;
+            assert!(!all_below(&nan, [10.0; 2])[1]);
+        }
     }
 
     #[test]
