@@ -5,7 +5,8 @@
 //! tridiagonal one by Householder reflections (backward stable: its eigenvalues are those of a
 //! matrix within a few ε of the original), finds the largest eigenvalue by Laguerre's method
 //! from above (monotone and cubic for a polynomial with real roots), and proves it to
-//! [`CERTIFIED`] by two Sturm counts. [`condition_number_with_vectors`] also needs the singular
+//! [`CERTIFIED`] by the signs of T − λ·I's leading minors (Sylvester) at a bound just above
+//! and one just below. [`condition_number_with_vectors`] also needs the singular
 //! vectors: from the proven eigenvalue, a few steps of inverse iteration on the tridiagonal
 //! matrix with a shift just above it (σ·I − T is then positive definite: LDLᵀ, no pivoting),
 //! carried back to the matrix by the reflections. Without a proof the caller falls
