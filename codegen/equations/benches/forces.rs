@@ -96,6 +96,23 @@ fn numeric(rig: &Rig, cases: &[Case]) -> f64 {
     sum
 }
 
+/// The certified condition number of each case's Jacobian, each call waiting for the last
+/// (`j₁₁ + 0·κ`): its latency, as in an FMU step, where nothing else runs beside it.
+fn condition_chain(jacobians: &[[[f64; 6]; 6]], vectors: bool) -> f64 {
+    use psu6_equations::kernel::condition::{condition_number, condition_number_with_vectors};
+    let mut last = 0.0;
+    for j in jacobians {
+        let mut j = *j;
+        j[0][0] += last * 0.0;
+        last = if vectors {
+            condition_number_with_vectors(black_box(&j)).unwrap().0
+        } else {
+            condition_number(black_box(&j)).unwrap()
+        };
+    }
+    last
+}
+
 fn bench(c: &mut Criterion) {
     let (rig, cases) = cases();
     let params = psu6_equations::PLATFORM_DEFAULT;
@@ -114,6 +131,9 @@ fn bench(c: &mut Criterion) {
     group.bench_function("jacobian", |b| {
         b.iter(|| cases.iter().map(|c| psu6_equations::jacobian(black_box(&c.q)).unwrap()[0][0]).sum::<f64>())
     });
+    let jacobians: Vec<_> = cases.iter().map(|c| psu6_equations::jacobian(&c.q).unwrap()).collect();
+    group.bench_function("certified condition number, serialized", |b| b.iter(|| condition_chain(&jacobians, false)));
+    group.bench_function("with the singular vectors, serialized", |b| b.iter(|| condition_chain(&jacobians, true)));
     group.finish();
 }
 
