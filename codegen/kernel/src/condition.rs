@@ -252,10 +252,19 @@ fn reflect<const K: usize>(a: &mut [[[f64; 2]; 6]; 6], t: &mut Tridiagonal, redu
     for r in first..6 {
         x[r] = a[r][K];
     }
-    let norm_squared = lanes(|l| tree_sum(six(|r| x[r][l] * x[r][l])));
-    let ax: [[f64; 2]; 6] =
-        six(|r| if r < first { [0.0; 2] } else { lanes(|l| tree_sum(six(|c| block(a, r, c)[l] * x[c][l]))) });
-    let xax = lanes(|l| tree_sum(six(|r| x[r][l] * ax[r][l])));
+    // Sums over the trailing block's rows only: x is zero above it.
+    let norm_squared = lanes(|l| sum_from(first, six(|r| x[r][l] * x[r][l])));
+    let mut ax = [[0.0; 2]; 6];
+    for r in first..6 {
+        for l in 0..2 {
+            let mut products = [0.0; 6];
+            for c in first..6 {
+                products[c] = block(a, r, c)[l] * x[c][l];
+            }
+            ax[r][l] = sum_from(first, products);
+        }
+    }
+    let xax = lanes(|l| sum_from(first, six(|r| x[r][l] * ax[r][l])));
     let norm = lanes(|l| f64::sqrt(norm_squared[l]));
     // v = x + sign(x₀)·‖x‖·e, so |v|² = 2‖x‖(‖x‖ + |x₀|): no cancellation.
     let minus_alpha = lanes(|l| norm[l].copysign(x[first][l]));
@@ -301,6 +310,20 @@ fn six<T>(entry: impl Fn(usize) -> T) -> [T; 6] {
 #[inline(always)]
 fn tree_sum(v: [f64; 6]) -> f64 {
     ((v[0] + v[1]) + (v[2] + v[3])) + (v[4] + v[5])
+}
+
+/// Σ v[first..] as a balanced tree: the entries before `first` are not added (zeros that
+/// would cost an operation and a level each).
+#[inline(always)]
+fn sum_from(first: usize, v: [f64; 6]) -> f64 {
+    match first {
+        0 => tree_sum(v),
+        1 => ((v[1] + v[2]) + (v[3] + v[4])) + v[5],
+        2 => (v[2] + v[3]) + (v[4] + v[5]),
+        3 => (v[3] + v[4]) + v[5],
+        4 => v[4] + v[5],
+        _ => v[5],
+    }
 }
 
 /// An upper bound on λ_max to start Laguerre from: the smaller of Samuelson's bound
