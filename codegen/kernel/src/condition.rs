@@ -328,9 +328,9 @@ fn sum_from(first: usize, v: [f64; 6]) -> f64 {
 
 /// An upper bound on λ_max to start Laguerre from: the smaller of Samuelson's bound
 /// λ_max ≤ S₁/6 + √(5/6·(S₂ − S₁²/6)) (Laguerre's step from infinity; exact for one dominant
-/// or six equal eigenvalues) and S₄^¼ (the second eigenvalue's share enters only as its
-/// fourth power: about 1.5% above for these Jacobians, where Samuelson's is 10%, which saves
-/// a Laguerre step), Sₖ = tr Tᵏ; nudged up: at an eigenvalue the minors vanish.
+/// or six equal eigenvalues) and S₄^¼ (the other eigenvalues enter only by their fourth
+/// powers: for the wind-tunnel rig's JᵀJ it is 2.5–4% above, Samuelson's 8–17%, which saves a
+/// Laguerre step), Sₖ = tr Tᵏ; nudged up: at an eigenvalue the minors vanish.
 #[inline(always)]
 fn upper_bound(t: &Tridiagonal) -> [f64; 2] {
     lanes(|l| {
@@ -342,10 +342,10 @@ fn upper_bound(t: &Tridiagonal) -> [f64; 2] {
         // bᵢ·(dᵢ + dᵢ₊₁)² and the second's bᵢ·bᵢ₊₁ (b the off-diagonal's squares).
         let square_diagonal =
             six(|i| d[i] * d[i] + (if i > 0 { b[i - 1] } else { 0.0 }) + (if i < 5 { b[i] } else { 0.0 }));
-        let first = six(|i| if i < 5 { b[i] * ((d[i] + d[i + 1]) * (d[i] + d[i + 1])) } else { 0.0 });
-        let second = six(|i| if i < 4 { b[i] * b[i + 1] } else { 0.0 });
-        let s4 =
-            tree_sum(six(|i| square_diagonal[i] * square_diagonal[i])) + 2.0 * (tree_sum(first) + tree_sum(second));
+        let first_band = six(|i| if i < 5 { b[i] * ((d[i] + d[i + 1]) * (d[i] + d[i + 1])) } else { 0.0 });
+        let second_band = six(|i| if i < 4 { b[i] * b[i + 1] } else { 0.0 });
+        let s4 = tree_sum(six(|i| square_diagonal[i] * square_diagonal[i]))
+            + 2.0 * (tree_sum(first_band) + tree_sum(second_band));
         samuelson.min(s4.sqrt().sqrt()) * (1.0 + 1e-9)
     })
 }
