@@ -329,7 +329,7 @@ fn sum_from(first: usize, v: [f64; 6]) -> f64 {
 /// An upper bound on λ_max to start Laguerre from: the smaller of Samuelson's bound
 /// λ_max ≤ S₁/6 + √(5/6·(S₂ − S₁²/6)) (Laguerre's step from infinity; exact for one dominant
 /// or six equal eigenvalues) and S₄^¼ (the other eigenvalues enter only by their fourth
-/// powers: for the wind-tunnel rig's JᵀJ it is 2.5–4% above, Samuelson's 8–17%, which saves a
+/// powers: for the wind-tunnel rig's JᵀJ it is 1–4% above, Samuelson's 6–17%, which saves a
 /// Laguerre step), Sₖ = tr Tᵏ; nudged up: at an eigenvalue the minors vanish.
 #[inline(always)]
 fn upper_bound(t: &Tridiagonal) -> [f64; 2] {
