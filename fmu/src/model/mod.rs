@@ -575,7 +575,9 @@ impl PartialEq for RowsOf {
 impl RowsOf {
     /// Checks the unknowns (unless they are the list checked last) and then the knowns, naming
     /// the first that has no row or column (`what` says what each must be), and remembers the
-    /// unknowns' rows.
+    /// unknowns' rows. Inlined, as [`RowsOf::contract`]: an importer's Jacobian is a call per
+    /// known, and passing these tuples to a call cost more than the work.
+    #[inline(always)]
     fn check<const N: usize>(
         &mut self,
         (rows, columns): (&Places<N>, &Places<N>),
@@ -599,6 +601,7 @@ impl RowsOf {
     }
 
     /// [`contract`] for lists [`RowsOf::check`] has passed.
+    #[inline(always)]
     fn contract<const ROWS: usize, const N: usize>(
         &self,
         table: &[[f64; ROWS]],
