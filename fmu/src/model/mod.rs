@@ -517,6 +517,7 @@ impl<const N: usize> Rows for LookedUp<'_, N> {
 
 /// `sensitivity` = ∂unknowns/∂knowns · `seed` (or with `adjoint` its transpose applied), from a
 /// derivative table stored by column (input): the knowns' columns, the unknowns' rows of each.
+#[inline(always)]
 fn contract<const ROWS: usize, const N: usize>(
     table: &[[f64; ROWS]],
     rows: impl Rows,
