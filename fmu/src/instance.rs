@@ -256,6 +256,7 @@ impl<L: Logger> Instance<L> {
     /// `fmi2GetDirectionalDerivative`, `fmi3GetDirectionalDerivative` and (with `adjoint`)
     /// `fmi3GetAdjointDerivative`: `seed` has one value per known (per unknown for the
     /// adjoint), `sensitivity` one per unknown (per known).
+    #[inline]
     pub fn derivative(
         &mut self,
         function: &str,

@@ -191,6 +191,7 @@ impl Model {
 
     /// FMI's directional (or, with `adjoint`, adjoint) derivative of `unknowns` with respect to
     /// `knowns`.
+    #[inline]
     pub fn derivative(
         &mut self,
         variables: (&[u32], &[u32]),

@@ -314,6 +314,7 @@ impl RigidModel {
     /// ∂(output `unknowns`)/∂(input `knowns`) times `seed` (one per known), into `sensitivity`
     /// (one per unknown): FMI's directional derivative. `adjoint` swaps the roles: `seed` per
     /// unknown, `sensitivity` per known, the transposed Jacobian applied.
+    #[inline]
     pub fn derivative(
         &mut self,
         (unknowns, knowns): (&[u32], &[u32]),
@@ -333,7 +334,18 @@ impl RigidModel {
     }
 
     /// The derivatives at the last valid evaluation, computed the first time they are asked for.
+    /// Inlined, the computation not: an importer's Jacobian is a call per known, and all but
+    /// the first find them known.
+    #[inline]
     fn output_derivatives(&mut self) -> Result<&OutputDerivatives, String> {
+        if self.dirty || !self.reachable || !self.derivatives_known {
+            self.compute_derivatives()?;
+        }
+        Ok(&self.derivatives)
+    }
+
+    #[inline(never)]
+    fn compute_derivatives(&mut self) -> Result<(), String> {
         self.update()?;
         if !self.reachable {
             return Err("the inputs have no valid solution, so there are no derivatives".into());
@@ -348,7 +360,7 @@ impl RigidModel {
             self.derivatives.fill(d, self.time() - self.inputs_time);
             self.derivatives_known = true;
         }
-        Ok(&self.derivatives)
+        Ok(())
     }
 
     /// Checks the parameters before leaving initialization.
