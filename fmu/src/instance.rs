@@ -241,6 +241,7 @@ pub unsafe fn call<L: Logger>(
 
 impl<L: Logger> Instance<L> {
     /// `*Get*Real` / `fmi3GetFloat64`: reading an output brings the outputs up to date first.
+    #[inline]
     pub fn get_reals(&mut self, function: &str, refs: Result<&[u32], &str>, out: Result<&mut [f64], &str>) -> Status {
         let (refs, out) = match (refs, out) {
             (Ok(refs), Ok(out)) => (refs, out),
@@ -288,6 +289,7 @@ impl<L: Logger> Instance<L> {
     }
 
     /// `*SetReal` / `fmi3SetFloat64`: parameters only before initialization is done.
+    #[inline]
     pub fn set_reals(&mut self, function: &str, refs: Result<&[u32], &str>, values: Result<&[f64], &str>) -> Status {
         let (refs, values) = match (refs, values) {
             (Ok(refs), Ok(values)) => (refs, values),

@@ -174,6 +174,7 @@ impl Model {
     }
 
     /// Reads `refs` into `out` (the model chosen once for all of them).
+    #[inline]
     pub fn get_reals(&mut self, refs: &[u32], out: &mut [f64]) -> Result<(), AccessError> {
         either!(self, m => {
             if let Some(values) = consecutive(refs).and_then(|run| m.real_run(run)) {
@@ -203,6 +204,7 @@ impl Model {
     }
 
     /// Writes `values` to `refs`; Err names the first that cannot be set (those before it are).
+    #[inline]
     pub fn set_reals(&mut self, refs: &[u32], values: &[f64], settable: Settable) -> Result<(), (u32, AccessError)> {
         either!(self, m => m.set_reals(refs, values, settable))
     }

@@ -402,6 +402,7 @@ impl RigidModel {
         }
     }
 
+    #[inline]
     pub fn set_reals(&mut self, refs: &[u32], values: &[f64], settable: Settable) -> Result<(), (u32, AccessError)> {
         self.dirty |= !refs.is_empty();
         let time = self.time();
