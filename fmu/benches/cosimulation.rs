@@ -8,7 +8,7 @@
 //!   derivative per input (target: at most 8× the generated evaluate).
 //!
 //! `cargo bench -p psu6-fmu`: criterion's time per step, then the ratios and real-time factors
-//! from one interleaved run. `cargo run --release -p psu6-fmu --example steps` runs a fixed
+//! from one interleaved run (`cargo bench -p psu6-fmu -- zzz_no_bench` skips criterion's). `cargo run --release -p psu6-fmu --example steps` runs a fixed
 //! number of steps for callgrind.
 
 #[path = "harness/mod.rs"]
@@ -73,8 +73,15 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-/// Eleven interleaved rounds of 1000 steps (one simulated second) of each: the median time of each
-/// against the generated code's, and the elastic FMU's real-time factor.
+/// Rounds of each sequence in turn.
+const ROUNDS: usize = 401;
+/// Steps of a round: short, so that some rounds of every sequence fall where the shared machine
+/// is quiet.
+const ROUND_STEPS: usize = 200;
+
+/// Interleaved rounds of each sequence: its fastest round against the generated code's fastest
+/// (load on the machine only ever adds time, so the fastest is the least disturbed; the median
+/// round's ratio is printed beside it), and the elastic FMU's real-time factor.
 fn ratios() {
     let library = harness::library();
     let mut evaluations = Evaluations::new();
@@ -82,53 +89,62 @@ fn ratios() {
     let mut seconds = vec![Vec::new(); steppers.len() + 2];
     let mut jacobian_stepper = Stepper::new(library, Model::Rigid, false, harness::rigid_outputs(true));
     let mut jacobian = vec![0.0; 25 * 24];
-    for _ in 0..11 {
+    let per_step = |start: Instant| start.elapsed().as_secs_f64() / ROUND_STEPS as f64;
+    for _ in 0..ROUNDS {
         let start = Instant::now();
-        for _ in 0..1000 {
+        for _ in 0..ROUND_STEPS {
             jacobian_stepper.jacobian(black_box(&mut jacobian));
         }
-        seconds[steppers.len() + 1].push(start.elapsed().as_secs_f64());
+        seconds[steppers.len() + 1].push(per_step(start));
         let start = Instant::now();
-        for _ in 0..1000 {
+        for _ in 0..ROUND_STEPS {
             black_box(evaluations.run());
         }
-        seconds[0].push(start.elapsed().as_secs_f64());
+        seconds[0].push(per_step(start));
         for (k, (_, stepper)) in steppers.iter_mut().enumerate() {
             let start = Instant::now();
-            for _ in 0..1000 {
+            for _ in 0..ROUND_STEPS {
                 black_box(stepper.advance()[0]);
             }
-            seconds[k + 1].push(start.elapsed().as_secs_f64());
+            seconds[k + 1].push(per_step(start));
         }
     }
-    let median: Vec<f64> = seconds
+    // (fastest, median) per sequence.
+    let rounds: Vec<(f64, f64)> = seconds
         .iter_mut()
         .map(|v| {
             v.sort_by(f64::total_cmp);
-            v[v.len() / 2]
+            (v[0], v[v.len() / 2])
         })
         .collect();
-    println!("generated evaluate alone: {:.0} ns", median[0] * 1e6);
+    let ratio = |k: usize| (rounds[k].0 / rounds[0].0, rounds[k].1 / rounds[0].1);
+    println!(
+        "generated evaluate alone: {:.0} ns (fastest of {ROUNDS} rounds of {ROUND_STEPS} steps; median round {:.0} ns)",
+        rounds[0].0 * 1e9,
+        rounds[0].1 * 1e9
+    );
     for (k, (name, _)) in steppers.iter().enumerate() {
-        let step = median[k + 1];
+        let ((step, _), (fastest, median)) = (rounds[k + 1], ratio(k + 1));
         if name.starts_with("rigid") {
             let target = if name.contains("(a)") { 1.5 } else { 3.0 };
             println!(
-                "{name}: {:.0} ns a step, {:.2}x the generated evaluate (target at most {target}x)",
-                step * 1e6,
-                step / median[0]
+                "{name}: {:.0} ns a step, {fastest:.2}x the generated evaluate (target at most {target}x; median rounds {median:.2}x)",
+                step * 1e9
             );
         } else {
             // With the evaluate ratio, which depends less on how busy the machine is.
             println!(
-                "{name}: {:.0}x faster than real time (target at least 200x), a step {:.1}x the generated evaluate",
-                1.0 / step,
-                step / median[0]
+                "{name}: {:.0}x faster than real time (target at least 200x), a step {fastest:.1}x the generated evaluate (median rounds {median:.1}x)",
+                harness::STEP / step
             );
         }
     }
-    let full = median[steppers.len() + 1];
-    println!("{JACOBIAN}: {:.0} ns, {:.2}x the generated evaluate (target at most 8x)", full * 1e6, full / median[0]);
+    let k = steppers.len() + 1;
+    let (fastest, median) = ratio(k);
+    println!(
+        "{JACOBIAN}: {:.0} ns, {fastest:.2}x the generated evaluate (target at most 8x; median rounds {median:.2}x)",
+        rounds[k].0 * 1e9
+    );
 }
 
 criterion_group!(benches, bench);
