@@ -8,8 +8,8 @@
 //!   derivative per input (target: at most 8× the generated evaluate).
 //!
 //! `cargo bench -p psu6-fmu`: criterion's time per step, then the ratios and real-time factors
-//! from one interleaved run (`cargo bench -p psu6-fmu -- zzz_no_bench` skips criterion's). `cargo run --release -p psu6-fmu --example steps` runs a fixed
-//! number of steps for callgrind.
+//! from one interleaved run (`cargo bench -p psu6-fmu -- zzz_no_bench` skips criterion's).
+//! `cargo run --release -p psu6-fmu --example steps` runs a fixed number of steps for callgrind.
 
 #[path = "harness/mod.rs"]
 mod harness;
@@ -89,24 +89,15 @@ fn ratios() {
     let mut seconds = vec![Vec::new(); steppers.len() + 2];
     let mut jacobian_stepper = Stepper::new(library, Model::Rigid, false, harness::rigid_outputs(true));
     let mut jacobian = vec![0.0; 25 * 24];
-    let per_step = |start: Instant| start.elapsed().as_secs_f64() / ROUND_STEPS as f64;
     for _ in 0..ROUNDS {
-        let start = Instant::now();
-        for _ in 0..ROUND_STEPS {
-            jacobian_stepper.jacobian(black_box(&mut jacobian));
-        }
-        seconds[steppers.len() + 1].push(per_step(start));
-        let start = Instant::now();
-        for _ in 0..ROUND_STEPS {
+        seconds[steppers.len() + 1].push(round(|| jacobian_stepper.jacobian(black_box(&mut jacobian))));
+        seconds[0].push(round(|| {
             black_box(evaluations.run());
-        }
-        seconds[0].push(per_step(start));
+        }));
         for (k, (_, stepper)) in steppers.iter_mut().enumerate() {
-            let start = Instant::now();
-            for _ in 0..ROUND_STEPS {
+            seconds[k + 1].push(round(|| {
                 black_box(stepper.advance()[0]);
-            }
-            seconds[k + 1].push(per_step(start));
+            }));
         }
     }
     // (fastest, median) per sequence.
@@ -145,6 +136,15 @@ fn ratios() {
         "{JACOBIAN}: {:.0} ns, {fastest:.2}x the generated evaluate (target at most 8x; median rounds {median:.2}x)",
         rounds[k].0 * 1e9
     );
+}
+
+/// The time of one step of `step`, from a round of [`ROUND_STEPS`].
+fn round(mut step: impl FnMut()) -> f64 {
+    let start = Instant::now();
+    for _ in 0..ROUND_STEPS {
+        step();
+    }
+    start.elapsed().as_secs_f64() / ROUND_STEPS as f64
 }
 
 criterion_group!(benches, bench);
