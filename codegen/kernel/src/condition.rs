@@ -335,13 +335,12 @@ fn sum_from(first: usize, v: [f64; 6]) -> f64 {
 fn upper_bound(t: &Tridiagonal) -> [f64; 2] {
     lanes(|l| {
         let (d, b) = (six(|i| t.diagonal[i][l]), t.squares.map(|b| b[l]));
-        let s1 = tree_sum(d);
-        let s2 = tree_sum(six(|i| d[i] * d[i])) + 2.0 * b.iter().fold(0.0, |sum, b| sum + b);
-        let samuelson = s1 / 6.0 + (5.0 / 6.0 * (s2 - s1 * s1 / 6.0)).max(0.0).sqrt();
-        // S₄ = ‖T²‖_F²: T² has the diagonal dᵢ² + bᵢ₋₁ + bᵢ, the first off-diagonal's squares
-        // bᵢ·(dᵢ + dᵢ₊₁)² and the second's bᵢ·bᵢ₊₁ (b the off-diagonal's squares).
+        // T² has the diagonal dᵢ² + bᵢ₋₁ + bᵢ, the first off-diagonal's squares bᵢ·(dᵢ + dᵢ₊₁)²
+        // and the second's bᵢ·bᵢ₊₁ (b the off-diagonal's squares): S₂ is its trace, S₄ = ‖T²‖_F².
         let square_diagonal =
             six(|i| d[i] * d[i] + (if i > 0 { b[i - 1] } else { 0.0 }) + (if i < 5 { b[i] } else { 0.0 }));
+        let (s1, s2) = (tree_sum(d), tree_sum(square_diagonal));
+        let samuelson = s1 / 6.0 + (5.0 / 6.0 * (s2 - s1 * s1 / 6.0)).max(0.0).sqrt();
         let first_band = six(|i| if i < 5 { b[i] * ((d[i] + d[i + 1]) * (d[i] + d[i + 1])) } else { 0.0 });
         let second_band = six(|i| if i < 4 { b[i] * b[i + 1] } else { 0.0 });
         let s4 = tree_sum(six(|i| square_diagonal[i] * square_diagonal[i]))
