@@ -54,16 +54,22 @@ fn condition_from(largest: f64, inverse_largest: f64) -> Option<f64> {
     Some((largest * inverse_largest).sqrt()).filter(|c| 16.0 * f64::EPSILON * c < 1.0)
 }
 
-avx_dispatched! {
 /// [`condition_number`] with the unit right singular vectors v of σ_max and σ_min, for the
 /// derivative dκ/κ = (J·v_max)ᵀ·dJ·v_max/σ_max² − (J·v_min)ᵀ·dJ·v_min/σ_min²: the top
 /// eigenvectors of JᵀJ and of J⁻¹J⁻ᵀ = (JᵀJ)⁻¹. None also where either top eigenvalue is not
 /// [`SEPARATION`] above the next: there the vector, and the derivative, are not determined.
-pub fn condition_number_with_vectors / vectors_baseline, vectors_sse2, vectors_avx
-(j: &Matrix) -> Option<(f64, [f64; 6], [f64; 6])> {
-    let inverse_transposed = inverse_transposed(j)?;
+#[inline]
+pub fn condition_number_with_vectors(j: &Matrix) -> Option<(f64, [f64; 6], [f64; 6])> {
+    condition_number_with_vectors_from(j, &inverse_transposed(j)?)
+}
+
+avx_dispatched! {
+/// [`condition_number_with_vectors`] for a caller that has J⁻ᵀ already (the derivatives do):
+/// `inverse_transposed` must be [`inverse_transposed`]'s, for the same bits.
+pub fn condition_number_with_vectors_from / vectors_baseline, vectors_sse2, vectors_avx
+(j: &Matrix, inverse_transposed: &Matrix) -> Option<(f64, [f64; 6], [f64; 6])> {
     let mut reduction = Reduction::default();
-    let [largest, inverse_largest] = largest_eigenvalues([gram(j), gram(&inverse_transposed)], &mut reduction)?;
+    let [largest, inverse_largest] = largest_eigenvalues([gram(j), gram(inverse_transposed)], &mut reduction)?;
     let condition = condition_from(largest, inverse_largest)?;
     if !reduction.separated() {
         return None;
@@ -676,8 +682,9 @@ mod tests {
             let bound = unsafe { condition_bound_avx(&j, determinant) };
             assert_eq!(bound.to_bits(), condition_bound_baseline(&j, determinant).to_bits(), "matrix {k}");
             proven += usize::from(condition.is_some());
-            let with_vectors = unsafe { vectors_avx(&j) };
-            assert_eq!(bits(with_vectors), bits(vectors_baseline(&j)), "matrix {k} with vectors");
+            let with_vectors = inverse_transposed(&j).and_then(|inverse| unsafe { vectors_avx(&j, &inverse) });
+            let baseline = inverse_transposed(&j).and_then(|inverse| vectors_baseline(&j, &inverse));
+            assert_eq!(bits(with_vectors), bits(baseline), "matrix {k} with vectors");
             with_vectors_found += usize::from(with_vectors.is_some());
         }
         // Most are proven, so the comparison covers the whole method, not only its refusals.

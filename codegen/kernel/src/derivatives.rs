@@ -7,6 +7,9 @@
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Derivatives {
     pub jacobian: [[f64; 6]; 6],
+    /// J⁻ᵀ, which the forces' derivatives are solved with (the condition number's vectors
+    /// need it too).
+    pub jacobian_inverse_transposed: [[f64; 6]; 6],
     /// `[k][i][j]`: ∂J_ij/∂q_k (J reads the pose only).
     pub jacobian_derivatives: [[[f64; 6]; 6]; 6],
     /// `[u][r]`: ∂/∂u of r = s₁…s₆, ṡ₁…ṡ₆, s̈₁…s̈₆ (by input, as the FMUs' tables).
@@ -45,7 +48,14 @@ impl Derivatives {
             }
             *derivative = combination(&columns, &rhs);
         }
-        Ok(Derivatives { jacobian, jacobian_derivatives, motion, forces, force_derivatives })
+        Ok(Derivatives {
+            jacobian,
+            jacobian_inverse_transposed: inverse,
+            jacobian_derivatives,
+            motion,
+            forces,
+            force_derivatives,
+        })
     }
 }
 

@@ -83,7 +83,7 @@ impl OutputDerivatives {
     /// through the pose and rate.
     /// Filled in place: it is large, and moving it costs more than filling it.
     fn fill(&mut self, d: &psu6_equations::Derivatives, lead: f64) {
-        let gradient = condition_gradient(&d.jacobian, &d.jacobian_derivatives);
+        let gradient = condition_gradient(d);
         for (u, column) in self.0.iter_mut().enumerate() {
             // Entry by entry: `copy_from_slice` of these short rows is a call to memcpy each.
             *column = std::array::from_fn(|y| match y {
@@ -105,8 +105,10 @@ impl OutputDerivatives {
 
 /// ∂κ/∂q_k = κ·((J·v₁)ᵀ·∂J·v₁/σ₁² − (J·v₆)ᵀ·∂J·v₆/σ₆²), v the unit right singular vectors of
 /// the largest and smallest singular values (where they are simple).
-fn condition_gradient(jacobian: &[[f64; 6]; 6], derivatives: &[[[f64; 6]; 6]; 6]) -> [f64; 6] {
-    let (condition, largest, smallest) = condition::condition_number_with_vectors(jacobian).unwrap_or_else(|| {
+fn condition_gradient(d: &psu6_equations::Derivatives) -> [f64; 6] {
+    let (jacobian, derivatives) = (&d.jacobian, &d.jacobian_derivatives);
+    let vectors = condition::condition_number_with_vectors_from(jacobian, &d.jacobian_inverse_transposed);
+    let (condition, largest, smallest) = vectors.unwrap_or_else(|| {
         let svd = nalgebra::SVD::new(Matrix6::from_fn(|i, j| jacobian[i][j]), false, true);
         let v_t = svd.v_t.expect("asked for");
         let (imax, imin) = (svd.singular_values.imax(), svd.singular_values.imin());
