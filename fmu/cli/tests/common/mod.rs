@@ -8,7 +8,9 @@ pub fn root() -> PathBuf {
 }
 
 /// `target/fmu/<name>` of the workspace if it has been built. A test without it skips, saying
-/// so, unless `PSU6_REQUIRE_FMUS` is set (as `tests/run.sh` sets it), where it fails.
+/// so, unless `PSU6_REQUIRE_FMUS` is set (as `tests/run.sh` sets it), where it fails. Only
+/// the importer tests read the FMUs.
+#[cfg_attr(not(feature = "importer"), allow(dead_code))]
 pub fn built_fmu(name: &str) -> Option<PathBuf> {
     let path = root().join("target/fmu").join(name);
     if path.exists() {
