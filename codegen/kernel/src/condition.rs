@@ -64,8 +64,8 @@ pub fn condition_number_with_vectors(j: &Matrix) -> Option<(f64, [f64; 6], [f64;
 }
 
 avx_dispatched! {
-/// [`condition_number_with_vectors`] for a caller that has J⁻ᵀ already (the derivatives do):
-/// `inverse_transposed` must be [`inverse_transposed`]'s, for the same bits.
+/// [`condition_number_with_vectors`] for a caller that has J⁻ᵀ already (`Derivatives` does):
+/// the kernel's own J⁻ᵀ of `j`, for the same bits.
 pub fn condition_number_with_vectors_from / vectors_baseline, vectors_sse2, vectors_avx
 (j: &Matrix, inverse_transposed: &Matrix) -> Option<(f64, [f64; 6], [f64; 6])> {
     let mut reduction = Reduction::default();
