@@ -239,6 +239,31 @@ def leaving_the_stroke_clears_within_stroke_and_is_logged_once_per_excursion():
 
 
 @case
+def a_derivative_call_that_evaluates_reports_the_stroke_notice():
+    # Inputs set, then a Jacobian asked for before any read: the call that evaluates warns.
+    for fmu in (Fmi2(FMI2), Fmi3(FMI3)):
+        c = fmu.initialized()
+        step = stepper(fmu, c)
+        assert step() == OK
+        unknowns, knowns = fmu.refs("F2", "jacobian_condition"), fmu.refs("pitch")
+        seed, sensitivity = (c_double * 1)(1.0), (c_double * 2)()
+        lib = fmu.library
+        if isinstance(fmu, Fmi2):
+            lib.fmi2GetDirectionalDerivative.argtypes = [c_void_p, c_void_p, c_size_t, c_void_p, c_size_t, c_void_p, c_void_p]
+            derivative = lambda: lib.fmi2GetDirectionalDerivative(c, unknowns, 2, knowns, 1, seed, sensitivity)
+        else:
+            lib.fmi3GetDirectionalDerivative.argtypes = [c_void_p, c_void_p, c_size_t, c_void_p, c_size_t, c_void_p, c_size_t, c_void_p, c_size_t]
+            derivative = lambda: lib.fmi3GetDirectionalDerivative(c, unknowns, 2, knowns, 1, seed, 1, sensitivity, 2)
+        assert fmu.set(c, pitch=0.52) == OK
+        assert derivative() == WARNING, fmu.log_text()
+        assert "slider 2 is 0.036254 m outside its stroke [-1.3, -0.6] m" in fmu.log_text(), fmu.log_text()
+        assert math.isfinite(sensitivity[0]) and sensitivity[0] != 0.0
+        excursions = fmu.log_text().count("within_stroke is false")
+        assert derivative() == OK and step() == OK, "the same excursion is not reported again"
+        assert fmu.log_text().count("within_stroke is false") == excursions == 1, fmu.log_text()
+
+
+@case
 def poses_beyond_max_jacobian_condition_warn_like_singular_ones():
     fmu = Fmi2(FMI2)
     _, (condition,) = fmu.get(fmu.initialized(pitch=0.1, z=0.05), "jacobian_condition")

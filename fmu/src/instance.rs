@@ -79,6 +79,9 @@ pub struct Instance<L: Logger> {
     /// The FMU states this instance allocated and has not freed: only these are accepted back,
     /// and freeing the instance frees them.
     snapshots: Vec<*mut Snapshot>,
+    /// Where a derivative call's evaluation leaves its stroke notice, taken (and logged) at once:
+    /// a field, not a local, so that the usual call, which evaluates nothing, only tests it.
+    notice: Option<String>,
 }
 
 impl<L: Logger> Drop for Instance<L> {
@@ -102,6 +105,7 @@ impl<L: Logger> Instance<L> {
             logging_on,
             logger,
             snapshots: Vec::new(),
+            notice: None,
         }
     }
 
@@ -142,6 +146,30 @@ impl<L: Logger> Instance<L> {
         Status::Error
     }
 
+    /// Ok, or Warning with the notice logged: a slider left its stroke in the evaluation that
+    /// `function` made, whichever call brought the outputs up to date.
+    #[inline]
+    fn noticed(&mut self, function: &str) -> Status {
+        if self.notice.is_none() {
+            return Status::Ok;
+        }
+        self.log_pending_notice(function)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn log_pending_notice(&mut self, function: &str) -> Status {
+        let notice = self.notice.take().unwrap_or_default();
+        self.warn(function, &notice)
+    }
+
+    /// Logs `notice` as a Warning of `function`, and returns Warning.
+    #[cold]
+    fn warn(&self, function: &str, notice: &str) -> Status {
+        self.log(Status::Warning, &format!("{function}: {notice}"));
+        Status::Warning
+    }
+
     /// Error unless the instance is in one of the states of `mask`. Inlined, the error out of
     /// line: every call checks it.
     #[inline]
@@ -176,10 +204,7 @@ impl<L: Logger> Instance<L> {
             Err(message) => {
                 self.log(Status::Warning, &format!("{function}: {message}; outputs keep their last valid values"));
             }
-            Ok(Some(notice)) => {
-                self.log(Status::Warning, &format!("{function}: {notice}"));
-                return Status::Warning;
-            }
+            Ok(Some(notice)) => return self.warn(function, &notice),
             Ok(None) => {}
         }
         if self.model.reachable() {
@@ -282,9 +307,13 @@ impl<L: Logger> Instance<L> {
                 knowns.len()
             ));
         }
-        match self.model.derivative((unknowns, knowns), seed, sensitivity, adjoint) {
-            Ok(()) => Status::Ok,
-            Err(message) => self.error(&format!("{function}: {message}")),
+        match self.model.derivative((unknowns, knowns), (seed, sensitivity), adjoint, &mut self.notice) {
+            Ok(()) => self.noticed(function),
+            // The evaluation may have succeeded, and left the stroke, before the error.
+            Err(message) => {
+                self.noticed(function);
+                self.error(&format!("{function}: {message}"))
+            }
         }
     }
 
@@ -710,9 +739,12 @@ impl<L: Logger> Instance<L> {
         match dx {
             Err(name) => self.error(&format!("{function}: {name} is NULL")),
             // No derivatives is no solution: the solver must not go on with stale ones.
-            Ok(dx) => match self.model.derivatives(dx) {
-                Ok(()) => Status::Ok,
-                Err(message) => self.error(&format!("{function}: {message}")),
+            Ok(dx) => match self.model.derivatives(dx, &mut self.notice) {
+                Ok(()) => self.noticed(function),
+                Err(message) => {
+                    self.noticed(function);
+                    self.error(&format!("{function}: {message}"))
+                }
             },
         }
     }

@@ -610,9 +610,10 @@ impl ElasticModel {
         Ok(())
     }
 
-    /// The actual pose's rate and acceleration.
-    pub fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), String> {
-        self.update()?;
+    /// The actual pose's rate and acceleration; an evaluation it makes puts its stroke notice,
+    /// if any, in `notice`.
+    pub fn derivatives(&mut self, dx: &mut [f64], notice: &mut Option<String>) -> Result<(), String> {
+        *notice = self.update()?;
         if !self.reachable {
             return Err("the state has no valid derivatives".into());
         }
@@ -626,9 +627,9 @@ impl ElasticModel {
     pub fn derivative(
         &mut self,
         (unknowns, knowns): (&[u32], &[u32]),
-        seed: &[f64],
-        sensitivity: &mut [f64],
+        (seed, sensitivity): (&[f64], &mut [f64]),
         adjoint: bool,
+        notice: &mut Option<String>,
     ) -> Result<(), String> {
         let tables = (&DERIVATIVE_ROWS, &DERIVATIVE_COLUMNS);
         let what = ["an output, state or state derivative", "a state or an input"];
@@ -636,13 +637,13 @@ impl ElasticModel {
         if !self.started {
             return Err("derivatives are given after initialization (before it the state follows the inputs)".into());
         }
-        self.output_derivatives()?;
+        self.output_derivatives(notice)?;
         self.rows_of.contract(&self.derivatives.0, tables, (unknowns, knowns), (seed, sensitivity), adjoint);
         Ok(())
     }
 
-    fn output_derivatives(&mut self) -> Result<&ElasticOutputDerivatives, String> {
-        self.update()?;
+    fn output_derivatives(&mut self, notice: &mut Option<String>) -> Result<&ElasticOutputDerivatives, String> {
+        *notice = self.update()?;
         if !self.reachable {
             return Err("the inputs or the state have no valid solution, so there are no derivatives".into());
         }
@@ -791,11 +792,29 @@ mod tests {
         let mut out = vec![0.0; unknowns.len()];
         model.update().unwrap();
         let mut dx = [0.0; 12];
-        model.derivatives(&mut dx).unwrap();
+        model.derivatives(&mut dx, &mut None).unwrap();
         for (v, &vr) in out.iter_mut().zip(unknowns) {
             *v = model.get_real(vr).unwrap();
         }
         out
+    }
+
+    /// The state derivatives' call (model exchange's usual first call after a change), when it
+    /// evaluates, gives the evaluation's stroke notice.
+    #[test]
+    fn the_state_derivatives_give_the_stroke_notice_of_their_evaluation() {
+        if psu6_equations::SPRING_DEFAULT.is_none() {
+            return;
+        }
+        let mut model = ElasticModel::default();
+        model.initialize().unwrap();
+        model.update().unwrap();
+        let pitch = TABLE.range(Key::Pose).start as u32 + 4;
+        model.set_reals(&[pitch], &[0.52], Settable::Inputs).unwrap();
+        let (mut dx, mut notice) = ([0.0; 12], None);
+        model.derivatives(&mut dx, &mut notice).unwrap();
+        assert!(notice.as_deref().is_some_and(|n| n.contains("slider 2")), "{notice:?}");
+        assert_eq!(model.update().unwrap(), None, "reported once");
     }
 
     /// A finite load too large for the outputs: an error naming the output, not a valid state.
@@ -895,7 +914,7 @@ mod tests {
             let mut jacobian = vec![vec![0.0; knowns.len()]; unknowns.len()];
             for (c, &known) in knowns.iter().enumerate() {
                 let mut column = vec![0.0; unknowns.len()];
-                model.derivative((&unknowns, &[known]), &[1.0], &mut column, false).unwrap();
+                model.derivative((&unknowns, &[known]), (&[1.0], &mut column), false, &mut None).unwrap();
                 for (row, v) in jacobian.iter_mut().zip(&column) {
                     row[c] = *v;
                 }
@@ -936,7 +955,7 @@ mod tests {
             }
             for (o, &unknown) in unknowns.iter().enumerate() {
                 let mut row = vec![0.0; knowns.len()];
-                model.derivative((&[unknown], &knowns), &[1.0], &mut row, true).unwrap();
+                model.derivative((&[unknown], &knowns), (&[1.0], &mut row), true, &mut None).unwrap();
                 for (c, v) in row.iter().enumerate() {
                     assert!((v - jacobian[o][c]).abs() <= 1e-12 * jacobian[o][c].abs().max(1e-300));
                 }

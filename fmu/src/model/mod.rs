@@ -191,16 +191,17 @@ impl Model {
     }
 
     /// FMI's directional (or, with `adjoint`, adjoint) derivative of `unknowns` with respect to
-    /// `knowns`.
+    /// `knowns`. An evaluation it makes puts its stroke notice, if any, in `notice` (an out
+    /// parameter, not a part of the result: the result of a call per known stays small).
     #[inline]
     pub fn derivative(
         &mut self,
         variables: (&[u32], &[u32]),
-        seed: &[f64],
-        sensitivity: &mut [f64],
+        values: (&[f64], &mut [f64]),
         adjoint: bool,
+        notice: &mut Option<String>,
     ) -> Result<(), String> {
-        either!(self, m => m.derivative(variables, seed, sensitivity, adjoint))
+        either!(self, m => m.derivative(variables, values, adjoint, notice))
     }
 
     /// Writes `values` to `refs`; Err names the first that cannot be set (those before it are).
@@ -242,11 +243,12 @@ impl Model {
         }
     }
 
-    /// The states' derivatives; Err if the state has none.
-    pub fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), String> {
+    /// The states' derivatives; Err if the state has none. An evaluation it makes puts its
+    /// stroke notice, if any, in `notice`.
+    pub fn derivatives(&mut self, dx: &mut [f64], notice: &mut Option<String>) -> Result<(), String> {
         match self {
             Model::Rigid(_) => Ok(()),
-            Model::Elastic(m) => m.derivatives(dx),
+            Model::Elastic(m) => m.derivatives(dx, notice),
         }
     }
 

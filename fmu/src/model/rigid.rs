@@ -315,14 +315,15 @@ impl RigidModel {
 
     /// ∂(output `unknowns`)/∂(input `knowns`) times `seed` (one per known), into `sensitivity`
     /// (one per unknown): FMI's directional derivative. `adjoint` swaps the roles: `seed` per
-    /// unknown, `sensitivity` per known, the transposed Jacobian applied.
+    /// unknown, `sensitivity` per known, the transposed Jacobian applied. An evaluation it makes
+    /// puts its stroke notice, if any, in `notice`.
     #[inline]
     pub fn derivative(
         &mut self,
         (unknowns, knowns): (&[u32], &[u32]),
-        seed: &[f64],
-        sensitivity: &mut [f64],
+        (seed, sensitivity): (&[f64], &mut [f64]),
         adjoint: bool,
+        notice: &mut Option<String>,
     ) -> Result<(), String> {
         // Checked first, so that an error leaves `sensitivity` alone; no allocation.
         let what = [
@@ -330,7 +331,7 @@ impl RigidModel {
             "an input (derivatives are with respect to the 24 inputs)",
         ];
         self.rows_of.check((&ROWS, &COLUMNS), (unknowns, knowns), (&TABLE, what))?;
-        self.output_derivatives()?;
+        self.output_derivatives(notice)?;
         self.rows_of.contract(&self.derivatives.0, (&ROWS, &COLUMNS), (unknowns, knowns), (seed, sensitivity), adjoint);
         Ok(())
     }
@@ -339,16 +340,16 @@ impl RigidModel {
     /// Inlined, the computation not: an importer's Jacobian is a call per known, and all but
     /// the first find them known.
     #[inline]
-    fn output_derivatives(&mut self) -> Result<&OutputDerivatives, String> {
+    fn output_derivatives(&mut self, notice: &mut Option<String>) -> Result<&OutputDerivatives, String> {
         if self.dirty || !self.reachable || !self.derivatives_known {
-            self.compute_derivatives()?;
+            self.compute_derivatives(notice)?;
         }
         Ok(&self.derivatives)
     }
 
     #[inline(never)]
-    fn compute_derivatives(&mut self) -> Result<(), String> {
-        self.update()?;
+    fn compute_derivatives(&mut self, notice: &mut Option<String>) -> Result<(), String> {
+        *notice = self.update()?;
         if !self.reachable {
             return Err("the inputs have no valid solution, so there are no derivatives".into());
         }
@@ -480,6 +481,27 @@ mod tests {
         model
     }
 
+    /// A derivative call that evaluates gives the evaluation's stroke notice, once: the step or
+    /// read after it finds the outputs up to date and has nothing to report.
+    #[test]
+    fn a_derivative_that_evaluates_gives_the_stroke_notice() {
+        let mut model = RigidModel::default();
+        model.update().unwrap();
+        let pitch = TABLE.range(Key::Pose).start as u32 + 4;
+        let condition = [rigid::JACOBIAN_CONDITION as u32];
+        for (value, expected) in [(0.52, Some("slider 2 is 0.036254 m outside its stroke")), (0.521, None), (0.0, None)]
+        {
+            model.set_reals(&[pitch], &[value], Settable::Inputs).unwrap();
+            let mut notice = None;
+            model.derivative((&condition, &[pitch]), (&[1.0], &mut [0.0]), false, &mut notice).unwrap();
+            match expected {
+                Some(text) => assert!(notice.as_deref().is_some_and(|n| n.contains(text)), "{notice:?}"),
+                None => assert_eq!(notice, None, "pitch {value}: the same excursion, or none"),
+            }
+            assert_eq!(model.update().unwrap(), None, "reported once");
+        }
+    }
+
     /// Read, or serialized and restored unread, the output is nalgebra's SVD condition number.
     #[test]
     fn jacobian_condition_is_the_exact_one_when_read_or_serialized() {
@@ -562,7 +584,7 @@ mod tests {
             let mut jacobian = vec![[0.0; 24]; 25];
             for (u, &known) in knowns.iter().enumerate() {
                 let mut column = vec![0.0; 25];
-                model.derivative((&unknowns, &[known]), &[1.0], &mut column, false).unwrap();
+                model.derivative((&unknowns, &[known]), (&[1.0], &mut column), false, &mut None).unwrap();
                 for (row, v) in jacobian.iter_mut().zip(column) {
                     row[u] = v;
                 }
@@ -586,7 +608,7 @@ mod tests {
             // The adjoint with unit seeds per unknown gives the rows.
             for (o, &unknown) in unknowns.iter().enumerate() {
                 let mut row = vec![0.0; 24];
-                model.derivative((&[unknown], &knowns), &[1.0], &mut row, true).unwrap();
+                model.derivative((&[unknown], &knowns), (&[1.0], &mut row), true, &mut None).unwrap();
                 for (u, v) in row.iter().enumerate() {
                     assert!((v - jacobian[o][u]).abs() <= 1e-12 * jacobian[o][u].abs().max(1e-300), "case {case}");
                 }
@@ -610,9 +632,9 @@ mod tests {
         assert!(repeated.len() > super::super::ROWS_REMEMBERED);
         for known in rigid::INPUTS.map(|vr| vr as u32) {
             let (mut short, mut long) = (vec![0.0; outputs.len()], vec![0.0; repeated.len()]);
-            model.derivative((&outputs, &[known]), &[1.0], &mut short, false).unwrap();
-            model.derivative((&repeated, &[known]), &[1.0], &mut long, false).unwrap();
-            model.derivative((&outputs, &[known]), &[1.0], &mut short, false).unwrap();
+            model.derivative((&outputs, &[known]), (&[1.0], &mut short), false, &mut None).unwrap();
+            model.derivative((&repeated, &[known]), (&[1.0], &mut long), false, &mut None).unwrap();
+            model.derivative((&outputs, &[known]), (&[1.0], &mut short), false, &mut None).unwrap();
             assert!(short.iter().any(|d| *d != 0.0));
             for chunk in long.chunks(outputs.len()) {
                 assert_eq!(
@@ -623,8 +645,8 @@ mod tests {
             // Remembered rows that do not follow each other (the outputs' own do).
             let reversed: Vec<u32> = outputs.iter().rev().copied().collect();
             let mut backwards = vec![0.0; reversed.len()];
-            model.derivative((&reversed, &[known]), &[1.0], &mut backwards, false).unwrap();
-            model.derivative((&reversed, &[known]), &[1.0], &mut backwards, false).unwrap();
+            model.derivative((&reversed, &[known]), (&[1.0], &mut backwards), false, &mut None).unwrap();
+            model.derivative((&reversed, &[known]), (&[1.0], &mut backwards), false, &mut None).unwrap();
             backwards.reverse();
             assert_eq!(
                 backwards.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
@@ -634,7 +656,7 @@ mod tests {
         let mut changed = outputs.clone();
         changed[7] = rigid::TABLE.range(Key::Load).start as u32;
         let mut out = vec![7.0; changed.len()];
-        let error = model.derivative((&changed, &[0]), &[1.0], &mut out, false).unwrap_err();
+        let error = model.derivative((&changed, &[0]), (&[1.0], &mut out), false, &mut None).unwrap_err();
         assert!(error.contains("`load_Fx` is not a Real output"), "{error}");
         assert!(out.iter().all(|&v| v == 7.0), "an error leaves the sensitivities alone");
     }
@@ -681,11 +703,11 @@ mod tests {
     fn derivatives_name_what_they_cannot_give() {
         let mut model = at(&psu6_model::Motion::default(), None);
         let load = rigid::TABLE.range(Key::Load).start as u32;
-        let error = model.derivative((&[load], &[0]), &[1.0], &mut [0.0], false).unwrap_err();
+        let error = model.derivative((&[load], &[0]), (&[1.0], &mut [0.0]), false, &mut None).unwrap_err();
         assert!(error.contains("`load_Fx` is not a Real output"), "{error}");
         let mass = rigid::PLATFORM_PARAMETERS.start as u32;
         let f1 = rigid::TABLE.range(Key::SliderForce).start as u32;
-        let error = model.derivative((&[f1], &[mass]), &[1.0], &mut [0.0], false).unwrap_err();
+        let error = model.derivative((&[f1], &[mass]), (&[1.0], &mut [0.0]), false, &mut None).unwrap_err();
         assert!(error.contains("`platform_mass` is not an input"), "{error}");
     }
 }
