@@ -799,16 +799,20 @@ mod tests {
         out
     }
 
+    /// A model initialized and evaluated at its defaults; None for a rig without an elastic model.
+    fn initialized() -> Option<ElasticModel> {
+        psu6_equations::SPRING_DEFAULT?;
+        let mut model = ElasticModel::default();
+        model.initialize().unwrap();
+        model.update().unwrap();
+        Some(model)
+    }
+
     /// The state derivatives' call (model exchange's usual first call after a change), when it
     /// evaluates, gives the evaluation's stroke notice.
     #[test]
     fn the_state_derivatives_give_the_stroke_notice_of_their_evaluation() {
-        if psu6_equations::SPRING_DEFAULT.is_none() {
-            return;
-        }
-        let mut model = ElasticModel::default();
-        model.initialize().unwrap();
-        model.update().unwrap();
+        let Some(mut model) = initialized() else { return };
         let pitch = TABLE.range(Key::Pose).start as u32 + 4;
         model.set_reals(&[pitch], &[0.52], Settable::Inputs).unwrap();
         let (mut dx, mut notice) = ([0.0; 12], None);
@@ -820,12 +824,7 @@ mod tests {
     /// A finite load too large for the outputs: an error naming the output, not a valid state.
     #[test]
     fn finite_inputs_that_overflow_the_outputs_are_named() {
-        if psu6_equations::SPRING_DEFAULT.is_none() {
-            return;
-        }
-        let mut model = ElasticModel::default();
-        model.initialize().unwrap();
-        model.update().unwrap();
+        let Some(mut model) = initialized() else { return };
         let load: Vec<u32> = TABLE.range(Key::Load).map(|vr| vr as u32).collect();
         model.set_reals(&load, &[1.7e308; 6], Settable::Inputs).unwrap();
         let error = model.update().unwrap_err();
