@@ -40,19 +40,8 @@ pub fn solve_transposed<T: Real>(jacobian: &[[T; 6]; 6], b: &[T; 6]) -> Option<(
     let mut rows: [[T; 7]; 6] =
         core::array::from_fn(|i| core::array::from_fn(|j| if j < 6 { jacobian[j][i] } else { b[i] }));
     let inverse_pivots = eliminate_columns(&mut rows);
-    let mut x = [T::from_f64(0.0); 6];
-    substitute::<T, 5>(&rows, &inverse_pivots, &mut x);
-    substitute::<T, 4>(&rows, &inverse_pivots, &mut x);
-    substitute::<T, 3>(&rows, &inverse_pivots, &mut x);
-    substitute::<T, 2>(&rows, &inverse_pivots, &mut x);
-    substitute::<T, 1>(&rows, &inverse_pivots, &mut x);
-    substitute::<T, 0>(&rows, &inverse_pivots, &mut x);
-    if !regular(&rows) {
-        return None;
-    }
-    let magnitude = |k: usize| rows[k][k].abs();
-    let determinant = (magnitude(0) * magnitude(1)) * (magnitude(2) * magnitude(3)) * (magnitude(4) * magnitude(5));
-    Some((x, determinant))
+    let x = back_substitute(&rows, &inverse_pivots);
+    regular(&rows).then(|| (x, pivots_product(&rows)))
 }
 
 /// J⁻ᵀ, None if J is singular or not finite (as in [`solve_transposed`]): the elimination of
@@ -62,14 +51,69 @@ pub fn inverse_transposed(jacobian: &[[f64; 6]; 6]) -> Option<[[f64; 6]; 6]> {
     let mut rows: [[f64; 12]; 6] =
         core::array::from_fn(|i| core::array::from_fn(|j| if j < 6 { jacobian[j][i] } else { f64::from(j - 6 == i) }));
     let inverse_pivots = eliminate_columns(&mut rows);
-    let mut x = [[0.0; 6]; 6];
-    substitute_rows::<5>(&rows, &inverse_pivots, &mut x);
-    substitute_rows::<4>(&rows, &inverse_pivots, &mut x);
-    substitute_rows::<3>(&rows, &inverse_pivots, &mut x);
-    substitute_rows::<2>(&rows, &inverse_pivots, &mut x);
-    substitute_rows::<1>(&rows, &inverse_pivots, &mut x);
-    substitute_rows::<0>(&rows, &inverse_pivots, &mut x);
+    let x = back_substitute_rows::<6, 12>(&rows, &inverse_pivots);
     (regular(&rows) && x.as_flattened().iter().all(|v| v.is_finite())).then_some(x)
+}
+
+/// [`solve_transposed`] and [`inverse_transposed`] from one elimination of [Jᵀ | b | I]: each
+/// column gets the same operations as in its own, so the bits are theirs, and the pivots are
+/// found once. None where either would be.
+#[inline(always)]
+pub fn solve_and_inverse_transposed(jacobian: &[[f64; 6]; 6], b: &[f64; 6]) -> Option<([f64; 6], f64, [[f64; 6]; 6])> {
+    // And a column of zeros: rows of 14 split into whole pairs, where 13 had an AVX build pad
+    // a pair with a `vmovq` that valgrind 3.19 cannot decode.
+    let mut rows: [[f64; 14]; 6] = core::array::from_fn(|i| {
+        core::array::from_fn(|j| match j {
+            0..6 => jacobian[j][i],
+            6 => b[i],
+            7..13 => f64::from(j - 7 == i),
+            _ => 0.0,
+        })
+    });
+    let inverse_pivots = eliminate_columns(&mut rows);
+    let x = back_substitute(&rows, &inverse_pivots);
+    let inverse = back_substitute_rows::<7, 14>(&rows, &inverse_pivots);
+    if !(regular(&rows) && inverse.as_flattened().iter().all(|v| v.is_finite())) {
+        return None;
+    }
+    Some((x, pivots_product(&rows), inverse))
+}
+
+/// |det J|: the product of the eliminated matrix's pivots.
+#[inline(always)]
+fn pivots_product<T: Real, const W: usize>(rows: &[[T; W]; 6]) -> T {
+    let magnitude = |k: usize| rows[k][k].abs();
+    (magnitude(0) * magnitude(1)) * (magnitude(2) * magnitude(3)) * (magnitude(4) * magnitude(5))
+}
+
+/// The solution for the right-hand side in column 6 of the eliminated rows, the last unknown
+/// first.
+#[inline(always)]
+fn back_substitute<T: Real, const W: usize>(rows: &[[T; W]; 6], inverse_pivots: &[T; 6]) -> [T; 6] {
+    let mut x = [T::from_f64(0.0); 6];
+    substitute::<T, 5, W>(rows, inverse_pivots, &mut x);
+    substitute::<T, 4, W>(rows, inverse_pivots, &mut x);
+    substitute::<T, 3, W>(rows, inverse_pivots, &mut x);
+    substitute::<T, 2, W>(rows, inverse_pivots, &mut x);
+    substitute::<T, 1, W>(rows, inverse_pivots, &mut x);
+    substitute::<T, 0, W>(rows, inverse_pivots, &mut x);
+    x
+}
+
+/// The solutions for the six right-hand sides from column `FIRST`, the last row first.
+#[inline(always)]
+fn back_substitute_rows<const FIRST: usize, const W: usize>(
+    rows: &[[f64; W]; 6],
+    inverse_pivots: &[f64; 6],
+) -> [[f64; 6]; 6] {
+    let mut x = [[0.0; 6]; 6];
+    substitute_rows::<5, FIRST, W>(rows, inverse_pivots, &mut x);
+    substitute_rows::<4, FIRST, W>(rows, inverse_pivots, &mut x);
+    substitute_rows::<3, FIRST, W>(rows, inverse_pivots, &mut x);
+    substitute_rows::<2, FIRST, W>(rows, inverse_pivots, &mut x);
+    substitute_rows::<1, FIRST, W>(rows, inverse_pivots, &mut x);
+    substitute_rows::<0, FIRST, W>(rows, inverse_pivots, &mut x);
+    x
 }
 
 /// Whether the eliminated matrix is regular: every pivot above 1e-12 of the largest (false for
@@ -84,10 +128,15 @@ fn regular<T: Real, const W: usize>(rows: &[[T; W]; 6]) -> bool {
     (0..6).all(|k| magnitude(k) > tolerance)
 }
 
-/// Row `K` of the solution of U·X = (the eliminated right-hand sides), the later rows known.
+/// Row `K` of the solution of U·X = (the eliminated right-hand sides, six columns from
+/// `FIRST`), the later rows known.
 #[inline(always)]
-fn substitute_rows<const K: usize>(rows: &[[f64; 12]; 6], inverse_pivots: &[f64; 6], x: &mut [[f64; 6]; 6]) {
-    let mut sum: [f64; 6] = rows[K][6..].try_into().expect("six right-hand sides");
+fn substitute_rows<const K: usize, const FIRST: usize, const W: usize>(
+    rows: &[[f64; W]; 6],
+    inverse_pivots: &[f64; 6],
+    x: &mut [[f64; 6]; 6],
+) {
+    let mut sum: [f64; 6] = rows[K][FIRST..FIRST + 6].try_into().expect("six right-hand sides");
     for j in K + 1..6 {
         for c in 0..6 {
             sum[c] -= rows[K][j] * x[j][c];
@@ -142,9 +191,9 @@ fn eliminate<T: Real, const K: usize, const W: usize>(rows: &mut [[T; W]; 6]) ->
     inverse_pivot
 }
 
-/// Back substitution for unknown `K`, the later ones known.
+/// Back substitution for unknown `K`, the later ones known; the right-hand side is column 6.
 #[inline(always)]
-fn substitute<T: Real, const K: usize>(rows: &[[T; 7]; 6], inverse_pivots: &[T; 6], x: &mut [T; 6]) {
+fn substitute<T: Real, const K: usize, const W: usize>(rows: &[[T; W]; 6], inverse_pivots: &[T; 6], x: &mut [T; 6]) {
     let mut sum = rows[K][6];
     for j in K + 1..6 {
         sum = sum - rows[K][j] * x[j];
@@ -195,6 +244,37 @@ mod tests {
         assert_eq!(super::inverse_transposed(&singular), None);
         singular[3][0] = f64::INFINITY;
         assert_eq!(super::inverse_transposed(&singular), None);
+    }
+
+    #[test]
+    fn the_joint_elimination_gives_the_bits_of_the_solve_and_of_the_inverse() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut regular = 0;
+        for k in 0..3_000 {
+            let mut j: [[f64; 6]; 6] = core::array::from_fn(|_| core::array::from_fn(|_| uniform()));
+            // Some nearly or exactly singular, and some not finite.
+            match k % 10 {
+                0 => j[4] = j[1],
+                1 => j[4] = j[1].map(|v| v * (1.0 + 1e-13)),
+                2 => j[2][3] = f64::NAN,
+                _ => {}
+            }
+            let b: [f64; 6] = core::array::from_fn(|_| 100.0 * uniform());
+            let joint = super::solve_and_inverse_transposed(&j, &b);
+            let apart = solve_transposed(&j, &b).zip(super::inverse_transposed(&j));
+            let bits = |(x, d, inverse): ([f64; 6], f64, [[f64; 6]; 6])| {
+                (x.map(f64::to_bits), d.to_bits(), inverse.map(|row| row.map(f64::to_bits)))
+            };
+            assert_eq!(joint.map(bits), apart.map(|((x, d), inverse)| bits((x, d, inverse))), "{j:?}");
+            regular += usize::from(joint.is_some());
+        }
+        assert!((2_000..2_800).contains(&regular), "{regular}");
     }
 
     #[test]
