@@ -151,7 +151,7 @@ pub struct Report {
     pub rig: String,
     /// Everything `evaluate` needs, before the 6×6 solve.
     pub evaluate: OpCounts,
-    /// `evaluate_derivatives`, before J⁻ᵀ is applied to its 25 right-hand sides.
+    /// `evaluate_derivatives`, before the 6×6 solve and J⁻ᵀ applied to its 24 right-hand sides.
     pub derivatives: OpCounts,
     pub derivative_lanes: LaneCounts,
     pub positions: OpCounts,
@@ -185,7 +185,7 @@ impl fmt::Display for Report {
         }
         writeln!(
             f,
-            "evaluate_derivatives (∂/∂ of s, ṡ, s̈, J, Q for the 24 inputs): {} flops, and J⁻ᵀ applied to 25 right-hand sides",
+            "evaluate_derivatives (s, ṡ, s̈, J, Q and their ∂/∂ for the 24 inputs): {} flops, then the 6×6 solve and J⁻ᵀ applied to 24 right-hand sides",
             self.derivatives.flops()
         )?;
         if self.derivative_lanes.operations > 0 {

@@ -51,8 +51,8 @@ fn worst_difference(generated: &common::Generated, derivatives: EvaluateDerivati
                 worst = worst.max((analytic(o, u) - central).abs() / scale[o].max(1e-300));
             }
         }
-        // The Jacobian the derivatives come with is evaluate's.
-        assert_eq!(d.jacobian, (generated.evaluate)(&q, &q_dot, &q_ddot, &l, &platform).unwrap().jacobian);
+        // The results the derivatives come with are evaluate's, to the bit.
+        assert_eq!(d.solution, (generated.evaluate)(&q, &q_dot, &q_ddot, &l, &platform).unwrap());
     }
     worst
 }

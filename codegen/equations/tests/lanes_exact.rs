@@ -97,9 +97,12 @@ fn compare_derivatives(rig: &Rig, paired: EvaluateDerivatives, one_lane: Evaluat
             derivatives(q, q_dot, q_ddot, load, &platform)
                 .map(|d| {
                     let mut all = d.motion.as_flattened().to_vec();
-                    all.extend(d.jacobian.as_flattened());
+                    let solution = &d.solution;
+                    all.extend(solution.s.iter().chain(&solution.s_dot).chain(&solution.s_ddot));
+                    all.extend(solution.jacobian.as_flattened());
+                    all.push(solution.determinant);
                     all.extend(d.jacobian_derivatives.as_flattened().as_flattened());
-                    all.extend(d.forces);
+                    all.extend(solution.forces);
                     all.extend(d.force_derivatives.as_flattened());
                     bits(&all)
                 })

@@ -1,12 +1,14 @@
 //! The rigid model's derivatives with respect to its 24 inputs, completed from what the
 //! generated code derives symbolically: the slider motion's, J's and Q's. The forces follow
 //! from Jᵀ·F = Q by the implicit function theorem, ∂F = J⁻ᵀ·(∂Q − ∂Jᵀ·F), with J⁻ᵀ formed
-//! once for all 25 right-hand sides.
+//! once for all 24 right-hand sides.
 
-/// ∂/∂u of the rigid results, u the pose, rate, acceleration and load inputs in signal order.
+/// ∂/∂u of the rigid results, u the pose, rate, acceleration and load inputs in signal order,
+/// with the results themselves: the same bits as `evaluate`'s, so that a caller that needs both
+/// evaluates once.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Derivatives {
-    pub jacobian: [[f64; 6]; 6],
+    pub solution: crate::Solution,
     /// J⁻ᵀ, which the forces' derivatives are solved with (the condition number's vectors
     /// need it too).
     pub jacobian_inverse_transposed: [[f64; 6]; 6],
@@ -14,34 +16,39 @@ pub struct Derivatives {
     pub jacobian_derivatives: [[[f64; 6]; 6]; 6],
     /// `[u][r]`: ∂/∂u of r = s₁…s₆, ṡ₁…ṡ₆, s̈₁…s̈₆ (by input, as the FMUs' tables).
     pub motion: [[f64; 18]; 24],
-    pub forces: [f64; 6],
     /// `[u][i]`: ∂F_i/∂u.
     pub force_derivatives: [[f64; 6]; 24],
 }
 
 impl Derivatives {
-    /// From J, Q and their derivatives (`generalized_force_derivatives[i][u]` = ∂Q_i/∂u);
-    /// Err(`singular`) if J is singular. Inlined, so that the generated arrays are built in
-    /// place, and a Result, not an Option to convert: each move of these 6.7 kB is a memcpy.
+    /// From the slider motion, J, Q and their derivatives (`generalized_force_derivatives[i][u]`
+    /// = ∂Q_i/∂u), solving Jᵀ·F = Q as `evaluate` does; Err(`singular`) if J is singular.
+    /// Inlined, so that the generated arrays are built in place, and a Result, not an Option to
+    /// convert: each move of these 7 kB is a memcpy.
     #[inline(always)]
     pub fn new<E>(
-        jacobian: [[f64; 6]; 6],
-        generalized_force: [f64; 6],
+        (slider_motion, jacobian, generalized_force): (crate::SliderMotion, [[f64; 6]; 6], [f64; 6]),
         motion: [[f64; 18]; 24],
         jacobian_derivatives: [[[f64; 6]; 6]; 6],
         generalized_force_derivatives: [[f64; 24]; 6],
         singular: E,
     ) -> Result<Derivatives, E> {
-        // One straight-line inverse serves all 25 right-hand sides: a product each, no solve.
-        let Some(inverse) = crate::solve::inverse_transposed(&jacobian) else { return Err(singular) };
+        // One elimination gives the forces with `evaluate`'s bits and the inverse that serves
+        // all 24 right-hand sides: a product each, no solve.
+        let Some((forces, determinant, inverse)) =
+            crate::solve::solve_and_inverse_transposed(&jacobian, &generalized_force)
+        else {
+            return Err(singular);
+        };
+        let crate::SliderMotion { s, s_dot, s_ddot } = slider_motion;
+        let solution = crate::Solution { s, s_dot, s_ddot, jacobian, determinant, forces };
         let columns: [[f64; 6]; 6] = core::array::from_fn(|c| core::array::from_fn(|r| inverse[r][c]));
-        let forces = combination(&columns, &generalized_force);
         // A loop, not `array::from_fn`: its closure would not be inlined into an AVX build.
         let mut force_derivatives = [[0.0; 6]; 24];
         for (u, derivative) in force_derivatives.iter_mut().enumerate() {
             let mut rhs: [f64; 6] = core::array::from_fn(|i| generalized_force_derivatives[i][u]);
             if u < 6 {
-                let through_jacobian = combination(&jacobian_derivatives[u], &forces);
+                let through_jacobian = combination(&jacobian_derivatives[u], &solution.forces);
                 for (r, t) in rhs.iter_mut().zip(through_jacobian) {
                     *r -= t;
                 }
@@ -49,11 +56,10 @@ impl Derivatives {
             *derivative = combination(&columns, &rhs);
         }
         Ok(Derivatives {
-            jacobian,
+            solution,
             jacobian_inverse_transposed: inverse,
             jacobian_derivatives,
             motion,
-            forces,
             force_derivatives,
         })
     }

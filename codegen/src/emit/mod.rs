@@ -334,15 +334,23 @@ pub fn emit(
 
     // With the derivatives' pairs: they pair the primal nodes as before, and more.
     let emitter = Emitter { pairing: derivative_pairing, ..emitter };
-    let derivative_roots: Vec<Expr> =
-        jacobian.iter().chain(&eq.generalized_force).copied().chain(derivatives.roots()).collect();
+    // The results too, for a caller that needs both (an importer's first derivative after new
+    // inputs): the same nodes as `evaluate`'s, so the same bits.
+    let derivative_roots: Vec<Expr> = jacobian
+        .iter()
+        .chain(&eq.generalized_force)
+        .copied()
+        .chain(derivatives.roots())
+        .chain(s.iter().chain(&s_dot).chain(&s_ddot).copied())
+        .collect();
     let derivatives_fn = emitter.dispatched_function(
         &FunctionSpec {
             signature: rigid_signature("evaluate_derivatives", quote!(Result<Derivatives, PoseError>)),
-            doc: " The derivatives of the slider motion and forces with respect to the 24 inputs (pose, rate, acceleration, load), by forward mode on the equations' DAG; the forces' through the solve (see `Derivatives`).",
+            doc: " `evaluate`'s results with their derivatives with respect to the 24 inputs (pose, rate, acceleration, load), by forward mode on the equations' DAG; the forces' through the solve (see `Derivatives`).",
             roots: derivative_roots,
         },
         |body| {
+            let (a, b, c) = (body.array(&s), body.array(&s_dot), body.array(&s_ddot));
             let j = jacobian_tokens(body);
             let q = body.array(&eq.generalized_force);
             // By input: a directional derivative reads one input's column as a slice.
@@ -358,7 +366,13 @@ pub fn emit(
                 .collect();
             let dq: Vec<TokenStream> = derivatives.generalized_force.iter().map(|row| body.array(row)).collect();
             quote! {
-                Derivatives::new(#j, #q, [#(#motion),*], [#(#dj),*], [#(#dq),*], PoseError::SingularJacobian)
+                Derivatives::new(
+                    (SliderMotion { s: #a, s_dot: #b, s_ddot: #c }, #j, #q),
+                    [#(#motion),*],
+                    [#(#dj),*],
+                    [#(#dq),*],
+                    PoseError::SingularJacobian,
+                )
             }
         },
     );

@@ -106,7 +106,7 @@ impl OutputDerivatives {
 /// ∂κ/∂q_k = κ·((J·v₁)ᵀ·∂J·v₁/σ₁² − (J·v₆)ᵀ·∂J·v₆/σ₆²), v the unit right singular vectors of
 /// the largest and smallest singular values (where they are simple).
 fn condition_gradient(d: &psu6_equations::Derivatives) -> [f64; 6] {
-    let (jacobian, derivatives) = (&d.jacobian, &d.jacobian_derivatives);
+    let (jacobian, derivatives) = (&d.solution.jacobian, &d.jacobian_derivatives);
     let vectors = condition::condition_number_with_vectors_from(jacobian, &d.jacobian_inverse_transposed);
     let (condition, largest, smallest) = vectors.unwrap_or_else(|| {
         let svd = nalgebra::SVD::new(Matrix6::from_fn(|i, j| jacobian[i][j]), false, true);
@@ -266,10 +266,17 @@ impl RigidModel {
         // Unchecked: the inputs were checked just above, the platform when initialization ended
         // (a non-finite one set before then shows as a non-finite output, named below).
         let result = psu6_equations::evaluate_unchecked(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform);
-        let Solution { s, s_dot, s_ddot, jacobian, determinant, forces } = match &result {
-            Ok(solution) => solution,
-            Err(e) => return Err(describe(e)),
-        };
+        match &result {
+            Ok(solution) => self.accept(solution),
+            Err(e) => Err(describe(e)),
+        }
+    }
+
+    /// Takes a solution of the inputs as the outputs, unless it is too near a singularity or
+    /// not finite (then Err, and nothing changes); the stroke notice, if any.
+    #[inline(always)]
+    fn accept(&mut self, solution: &Solution) -> Result<Option<String>, String> {
+        let Solution { s, s_dot, s_ddot, jacobian, determinant, forces } = solution;
         let determinant = *determinant;
         // The exact condition number only where the bound cannot clear the pose.
         let largest = self.values[rigid::MAX_JACOBIAN_CONDITION];
@@ -283,7 +290,7 @@ impl RigidModel {
         let outputs = [s, s_dot, s_ddot, forces];
         // Finite inputs can still overflow (rates of 1e200, say): never report that as valid.
         if !all_finite_arrays(&outputs) {
-            return Err(non_finite_output(&outputs, &a));
+            return Err(non_finite_output(&outputs, &self.arguments()));
         }
         for (key, group) in OUTPUTS.iter().zip(outputs) {
             TABLE.write(&mut self.values, *key, group);
@@ -349,6 +356,10 @@ impl RigidModel {
 
     #[inline(never)]
     fn compute_derivatives(&mut self, notice: &mut Option<String>) -> Result<(), String> {
+        if self.dirty && self.evaluate_with_derivatives(notice) {
+            return Ok(());
+        }
+        // Also where that failed: the evaluation alone names why.
         *notice = self.update()?;
         if !self.reachable {
             return Err("the inputs have no valid solution, so there are no derivatives".into());
@@ -364,6 +375,28 @@ impl RigidModel {
             self.derivatives_known = true;
         }
         Ok(())
+    }
+
+    /// New inputs' outputs and derivatives from one evaluation (`evaluate_derivatives` gives
+    /// `evaluate`'s bits too): an importer's Jacobian right after setting the inputs evaluates
+    /// once, not twice. False, with nothing changed, where it fails.
+    #[inline(always)]
+    fn evaluate_with_derivatives(&mut self, notice: &mut Option<String>) -> bool {
+        if check_inputs(&TABLE, &self.values).is_err() {
+            return false;
+        }
+        let a = self.arguments();
+        // Borrowed where it is: moving these 7 kB out of the Result is a memcpy.
+        let result = psu6_equations::evaluate_derivatives_unchecked(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform);
+        let Ok(d) = &result else { return false };
+        match self.accept(&d.solution) {
+            Ok(stroke) => *notice = stroke,
+            Err(_) => return false,
+        }
+        self.dirty = false;
+        self.derivatives.fill(d, self.time() - self.inputs_time);
+        self.derivatives_known = true;
+        true
     }
 
     /// Checks the parameters before leaving initialization.
@@ -616,6 +649,40 @@ mod tests {
         }
         eprintln!("worst |∂ − central difference| {worst:.2e} of each output's largest derivative");
         assert!(worst < 1e-6, "{worst:e}");
+    }
+
+    /// Derivatives asked for right after new inputs evaluate once for both (the fused path); the
+    /// outputs and derivatives are those of an evaluation first, to the bit, also `lead` after
+    /// the inputs were set.
+    #[test]
+    fn derivatives_before_a_read_give_the_bits_of_a_read_first() {
+        let rig = rig();
+        let mut rng = SplitMix64::new(21);
+        let unknowns: Vec<u32> = (0..24).map(|k| (rigid::TABLE.range(Key::SliderPosition).start + k) as u32).collect();
+        let knowns: Vec<u32> = rigid::INPUTS.map(|vr| vr as u32).collect();
+        let seed: Vec<f64> = (0..24).map(|k| 1.0 + 0.1 * k as f64).collect();
+        for lead in [0.0, 0.0, 3e-3] {
+            let motion = random_motion(&rig, &mut rng);
+            let load = psu6_model::sample::random_load(&mut rng, 500.0, 100.0);
+            let inputs = rigid::inputs(&motion, &load);
+            let [mut fused, mut read_first] = [(); 2].map(|_| {
+                let mut model = at(&motion, None);
+                model.set_reals(&knowns, &inputs, Settable::Inputs).unwrap();
+                model.step_to(lead);
+                model
+            });
+            read_first.update().unwrap();
+            let sensitivities = [&mut fused, &mut read_first].map(|model| {
+                let mut sensitivity = vec![0.0; 24];
+                model.derivative((&unknowns, &knowns), (&seed, &mut sensitivity), false, &mut None).unwrap();
+                sensitivity
+            });
+            assert!(fused.up_to_date());
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&sensitivities[0]), bits(&sensitivities[1]));
+            assert!(sensitivities[0].iter().any(|&v| v != 0.0));
+            assert_eq!(bits(&outputs(&mut fused)), bits(&outputs(&mut read_first)));
+        }
     }
 
     /// The unknowns' remembered rows give the derivatives a list too long to remember gives, and
