@@ -69,7 +69,7 @@ fn bench(c: &mut Criterion) {
     }
     let mut jacobian = vec![0.0; 25 * 24];
     let mut stepper = Stepper::new(library, Model::Rigid, false, harness::rigid_outputs(true));
-    group.bench_function(JACOBIAN, |b| b.iter(|| stepper.jacobian(black_box(&mut jacobian))));
+    group.bench_function(JACOBIAN, |b| b.iter(|| stepper.jacobian(black_box(&mut jacobian), false)));
     group.finish();
 }
 
@@ -90,7 +90,7 @@ fn ratios() {
     let mut jacobian_stepper = Stepper::new(library, Model::Rigid, false, harness::rigid_outputs(true));
     let mut jacobian = vec![0.0; 25 * 24];
     for _ in 0..ROUNDS {
-        seconds[steppers.len() + 1].push(round(|| jacobian_stepper.jacobian(black_box(&mut jacobian))));
+        seconds[steppers.len() + 1].push(round(|| jacobian_stepper.jacobian(black_box(&mut jacobian), false)));
         seconds[0].push(round(|| {
             black_box(evaluations.run());
         }));

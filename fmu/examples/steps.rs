@@ -5,9 +5,10 @@
 //!
 //! SEQUENCE is `evaluate` (the generated code alone), `rigid-fmi2-a`, `rigid-fmi2-b`,
 //! `rigid-fmi3-a`, `rigid-fmi3-b` ((a) 24 slider outputs, (b) and `jacobian_condition`),
-//! `elastic-fmi2`, `elastic-fmi3`, or `rigid-fmi2-jacobian` (the inputs set, then the full
-//! Jacobian of the 25 Real outputs by 24 directional derivatives). Instantiation and setup cost the same for any N: the
-//! difference between two counts divided by the difference in N is the cost of one step.
+//! `elastic-fmi2`, `elastic-fmi3`, `rigid-fmi2-jacobian` (the inputs set, then the full
+//! Jacobian of the 25 Real outputs by 24 directional derivatives) or `rigid-fmi2-read-jacobian`
+//! (the 25 outputs read before the Jacobian). Instantiation and setup cost the same for any N:
+//! the difference between two counts divided by the difference in N is the cost of one step.
 
 #[path = "../benches/harness/mod.rs"]
 mod harness;
@@ -29,11 +30,11 @@ fn main() {
             let platform = std::hint::black_box(psu6_equations::PLATFORM_DEFAULT);
             sum += psu6_equations::evaluate(&part(0), &part(1), &part(2), &part(3), &platform).unwrap().forces[0];
         }
-    } else if sequence == "rigid-fmi2-jacobian" {
+    } else if sequence == "rigid-fmi2-jacobian" || sequence == "rigid-fmi2-read-jacobian" {
         let mut stepper = Stepper::new(harness::library(), Model::Rigid, false, harness::rigid_outputs(true));
         let mut jacobian = vec![0.0; 25 * 24];
         for _ in 0..n {
-            stepper.jacobian(&mut jacobian);
+            stepper.jacobian(&mut jacobian, sequence == "rigid-fmi2-read-jacobian");
             sum += jacobian[0];
         }
     } else {

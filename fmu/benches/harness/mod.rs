@@ -179,14 +179,18 @@ impl Stepper {
 
 impl Stepper {
     /// The full Jacobian of the outputs read (`unknowns`) with respect to the 24 inputs, as an
-    /// importer gets it: the next inputs set, then one directional derivative per input (FMI 2).
-    pub fn jacobian(&mut self, jacobian: &mut [f64]) {
-        let Instance::Fmi2 { c, set, derivative, .. } = self.instance else { panic!("FMI 2 only") };
+    /// importer gets it: the next inputs set, then one directional derivative per input (FMI 2);
+    /// with `outputs_first`, the outputs read in between.
+    pub fn jacobian(&mut self, jacobian: &mut [f64], outputs_first: bool) {
+        let Instance::Fmi2 { c, set, get, derivative, .. } = self.instance else { panic!("FMI 2 only") };
         let inputs = &self.inputs[self.steps % PRECOMPUTED_STEPS];
         self.steps += 1;
         let (refs, unknowns) = (&self.input_refs, &self.output_refs);
         unsafe {
             assert_eq!(set(c, refs.as_ptr(), refs.len(), inputs.as_ptr()), 0);
+            if outputs_first {
+                assert_eq!(get(c, unknowns.as_ptr(), unknowns.len(), self.outputs.as_mut_ptr()), 0);
+            }
             for (known, column) in refs.iter().zip(jacobian.chunks_exact_mut(unknowns.len())) {
                 let status = derivative(c, unknowns.as_ptr(), unknowns.len(), known, 1, &1.0, column.as_mut_ptr());
                 assert_eq!(status, 0);
