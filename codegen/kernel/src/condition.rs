@@ -685,6 +685,11 @@ mod tests {
             let with_vectors = inverse_transposed(&j).and_then(|inverse| unsafe { vectors_avx(&j, &inverse) });
             let baseline = inverse_transposed(&j).and_then(|inverse| vectors_baseline(&j, &inverse));
             assert_eq!(bits(with_vectors), bits(baseline), "matrix {k} with vectors");
+            // With its vectors, the condition number is the one without them, to the bit (the
+            // rigid FMU reports the one its derivatives computed).
+            if let Some((with, ..)) = with_vectors {
+                assert_eq!(Some(with.to_bits()), condition.map(f64::to_bits), "matrix {k}: κ with its vectors");
+            }
             with_vectors_found += usize::from(with_vectors.is_some());
         }
         // Most are proven, so the comparison covers the whole method, not only its refusals.

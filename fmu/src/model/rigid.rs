@@ -81,9 +81,11 @@ impl OutputDerivatives {
     /// From the generated derivatives at the extrapolated motion, `lead` seconds after the inputs
     /// were set: with q + q̇·τ + ½q̈·τ² and q̇ + q̈·τ the rate and acceleration inputs also act
     /// through the pose and rate.
-    /// Filled in place: it is large, and moving it costs more than filling it.
-    fn fill(&mut self, d: &psu6_equations::Derivatives, lead: f64) {
-        let gradient = condition_gradient(d);
+    /// Filled in place: it is large, and moving it costs more than filling it. Gives the
+    /// condition number where its gradient came with the kernel's certified one (the bits a
+    /// read computes), None where an SVD gave it.
+    fn fill(&mut self, d: &psu6_equations::Derivatives, lead: f64) -> Option<f64> {
+        let (certified, gradient) = condition_gradient(d);
         for (u, column) in self.0.iter_mut().enumerate() {
             // Entry by entry: `copy_from_slice` of these short rows is a call to memcpy each.
             *column = std::array::from_fn(|y| match y {
@@ -100,14 +102,16 @@ impl OutputDerivatives {
             });
         }
         super::through_extrapolation(&mut self.0, lead);
+        certified
     }
 }
 
 /// ∂κ/∂q_k = κ·((J·v₁)ᵀ·∂J·v₁/σ₁² − (J·v₆)ᵀ·∂J·v₆/σ₆²), v the unit right singular vectors of
 /// the largest and smallest singular values (where they are simple).
-fn condition_gradient(d: &psu6_equations::Derivatives) -> [f64; 6] {
+fn condition_gradient(d: &psu6_equations::Derivatives) -> (Option<f64>, [f64; 6]) {
     let (jacobian, derivatives) = (&d.solution.jacobian, &d.jacobian_derivatives);
     let vectors = condition::condition_number_with_vectors_from(jacobian, &d.jacobian_inverse_transposed);
+    let certified = vectors.map(|(condition, ..)| condition);
     let (condition, largest, smallest) = vectors.unwrap_or_else(|| {
         let svd = nalgebra::SVD::new(Matrix6::from_fn(|i, j| jacobian[i][j]), false, true);
         let v_t = svd.v_t.expect("asked for");
@@ -140,7 +144,7 @@ fn condition_gradient(d: &psu6_equations::Derivatives) -> [f64; 6] {
         );
         *g = (sums[0] + sums[1]) + (sums[2] + sums[3]);
     }
-    gradient
+    (certified, gradient)
 }
 
 // The slider outputs are adjacent in the table, in the rows' order.
@@ -371,8 +375,9 @@ impl RigidModel {
                 Ok(d) => d,
                 Err(e) => return Err(describe(e)),
             };
-            self.derivatives.fill(d, self.time() - self.inputs_time);
+            let condition = self.derivatives.fill(d, self.time() - self.inputs_time);
             self.derivatives_known = true;
+            self.condition_from_derivatives(condition);
         }
         Ok(())
     }
@@ -394,9 +399,20 @@ impl RigidModel {
             Err(_) => return false,
         }
         self.dirty = false;
-        self.derivatives.fill(d, self.time() - self.inputs_time);
+        let condition = self.derivatives.fill(d, self.time() - self.inputs_time);
         self.derivatives_known = true;
+        self.condition_from_derivatives(condition);
         true
+    }
+
+    /// `jacobian_condition` from the derivatives' certified one, if a read has not computed it
+    /// yet: the same bits, without computing it again.
+    #[inline(always)]
+    fn condition_from_derivatives(&mut self, certified: Option<f64>) {
+        if let (false, Some(condition)) = (self.condition_known, certified) {
+            self.values[rigid::JACOBIAN_CONDITION] = condition;
+            self.condition_known = true;
+        }
     }
 
     /// Checks the parameters before leaving initialization.
@@ -652,8 +668,8 @@ mod tests {
     }
 
     /// Derivatives asked for right after new inputs evaluate once for both (the fused path); the
-    /// outputs and derivatives are those of an evaluation first, to the bit, also `lead` after
-    /// the inputs were set.
+    /// outputs (`jacobian_condition` too, which the derivatives give) and derivatives are those
+    /// of a read first, to the bit, also `lead` after the inputs were set.
     #[test]
     fn derivatives_before_a_read_give_the_bits_of_a_read_first() {
         let rig = rig();
@@ -671,7 +687,8 @@ mod tests {
                 model.step_to(lead);
                 model
             });
-            read_first.update().unwrap();
+            // Read with jacobian_condition before the derivatives, which then compute it alone.
+            let read = outputs(&mut read_first);
             let sensitivities = [&mut fused, &mut read_first].map(|model| {
                 let mut sensitivity = vec![0.0; 24];
                 model.derivative((&unknowns, &knowns), (&seed, &mut sensitivity), false, &mut None).unwrap();
@@ -681,7 +698,8 @@ mod tests {
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&sensitivities[0]), bits(&sensitivities[1]));
             assert!(sensitivities[0].iter().any(|&v| v != 0.0));
-            assert_eq!(bits(&outputs(&mut fused)), bits(&outputs(&mut read_first)));
+            assert!(fused.condition_known, "the derivatives gave jacobian_condition");
+            assert_eq!(bits(&outputs(&mut fused)), bits(&read));
         }
     }
 
