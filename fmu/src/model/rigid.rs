@@ -375,9 +375,7 @@ impl RigidModel {
                 Ok(d) => d,
                 Err(e) => return Err(describe(e)),
             };
-            let condition = self.derivatives.fill(d, self.time() - self.inputs_time);
-            self.derivatives_known = true;
-            self.condition_from_derivatives(condition);
+            self.keep_derivatives(d);
         }
         Ok(())
     }
@@ -399,16 +397,16 @@ impl RigidModel {
             Err(_) => return false,
         }
         self.dirty = false;
-        let condition = self.derivatives.fill(d, self.time() - self.inputs_time);
-        self.derivatives_known = true;
-        self.condition_from_derivatives(condition);
+        self.keep_derivatives(d);
         true
     }
 
-    /// `jacobian_condition` from the derivatives' certified one, if a read has not computed it
-    /// yet: the same bits, without computing it again.
+    /// The derivatives' table from `d`, and `jacobian_condition` from their certified one if a
+    /// read has not computed it yet: the same bits, without computing it again.
     #[inline(always)]
-    fn condition_from_derivatives(&mut self, certified: Option<f64>) {
+    fn keep_derivatives(&mut self, d: &psu6_equations::Derivatives) {
+        let certified = self.derivatives.fill(d, self.time() - self.inputs_time);
+        self.derivatives_known = true;
         if let (false, Some(condition)) = (self.condition_known, certified) {
             self.values[rigid::JACOBIAN_CONDITION] = condition;
             self.condition_known = true;
