@@ -47,5 +47,6 @@ SKEW="$PWD/codegen/equations/tests/skew_rig.toml"
 cargo run --release --locked --bin psu6 -- fmu --geometry "$SKEW" --out target/fmu-skew
 PSU6_GEOMETRY="$SKEW" cargo test --release --locked --workspace --all-features --test against_model
 
-# The FMUs through fmpy, fmutool, ctypes and the co-simulation engines (libcosim, Ecos, a container).
-.venv/bin/python -m pytest -q tests
+# The FMUs through fmpy, fmutool, ctypes and the co-simulation engines (libcosim, Ecos, a container),
+# a test per core at a time (each test stands alone).
+.venv/bin/python -m pytest -q -n auto tests
