@@ -84,6 +84,7 @@ impl OutputDerivatives {
     /// Filled in place: it is large, and moving it costs more than filling it. Gives the
     /// condition number where its gradient came with the kernel's certified one (the bits a
     /// read computes), None where an SVD gave it.
+    #[inline(always)]
     fn fill(&mut self, d: &psu6_equations::Derivatives, lead: f64) -> Option<f64> {
         let (certified, gradient) = condition_gradient(d);
         for (u, column) in self.0.iter_mut().enumerate() {
@@ -360,6 +361,24 @@ impl RigidModel {
 
     #[inline(never)]
     fn compute_derivatives(&mut self, notice: &mut Option<String>) -> Result<(), String> {
+        // With AVX where the CPU has it, as `update`: the table's columns are then copied by
+        // 32-byte moves (the same bits either way).
+        #[cfg(target_arch = "x86_64")]
+        if psu6_equations::kernel::avx() {
+            // SAFETY: the CPU has AVX.
+            return unsafe { self.compute_derivatives_avx(notice) };
+        }
+        self.compute_derivatives_baseline(notice)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn compute_derivatives_avx(&mut self, notice: &mut Option<String>) -> Result<(), String> {
+        self.compute_derivatives_baseline(notice)
+    }
+
+    #[inline(always)]
+    fn compute_derivatives_baseline(&mut self, notice: &mut Option<String>) -> Result<(), String> {
         if self.dirty && self.evaluate_with_derivatives(notice) {
             return Ok(());
         }
