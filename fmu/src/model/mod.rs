@@ -616,6 +616,18 @@ impl RowsOf {
         (seed, sensitivity): (&[f64], &mut [f64]),
         adjoint: bool,
     ) {
+        // Every row in order for one known: an importer's Jacobian, a column a call. Products of
+        // fixed size, without the general loop's tests of length and overlap (a fifth of the call).
+        let every_row = unknowns.len() == ROWS && self.consecutive && self.rows[0] == 0;
+        if let (true, false, [known], [s], Ok(out)) =
+            (every_row, adjoint, knowns, seed, <&mut [f64; ROWS]>::try_from(&mut *sensitivity))
+        {
+            let column = &table[usize::from(columns.of(*known))];
+            // Read whole before the first write: the products then vectorize.
+            let products: [f64; ROWS] = std::array::from_fn(|r| column[r] * s);
+            *out = products;
+            return;
+        }
         let knowns = (columns, knowns);
         if unknowns.len() > ROWS_REMEMBERED {
             contract(table, LookedUp(unknowns, rows), knowns, (seed, sensitivity), adjoint);
