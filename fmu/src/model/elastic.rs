@@ -10,8 +10,8 @@ use psu6_model::signals::{all_finite_arrays, Access, Key};
 
 use super::integrator::{self, Stop};
 use super::{
-    boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers, real_signal, state_body,
-    state_header, track_stroke, AccessError, OutsideStroke, Settable,
+    avx_dispatched_method, boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers,
+    real_signal, state_body, state_header, track_stroke, AccessError, OutsideStroke, Settable,
 };
 
 /// The outputs written at each evaluation, in table order.
@@ -461,22 +461,10 @@ impl ElasticModel {
         }
     }
 
-    /// A co-simulation step to `time`: the state integrated with the commanded motion
-    /// extrapolated from the step's start; the outputs are then those at `time`. Built for the
-    /// baseline and with AVX like the generated functions it calls (the same bits).
-    pub fn step_to(&mut self, time: f64) -> Result<(), String> {
-        #[cfg(target_arch = "x86_64")]
-        if psu6_equations::kernel::avx() {
-            // SAFETY: the CPU has AVX.
-            return unsafe { self.step_to_avx(time) };
-        }
-        self.step_to_baseline(time)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    unsafe fn step_to_avx(&mut self, time: f64) -> Result<(), String> {
-        self.step_to_baseline(time)
+    avx_dispatched_method! {
+        /// A co-simulation step to `time`: the state integrated with the commanded motion
+        /// extrapolated from the step's start; the outputs are then those at `time`.
+        pub fn step_to / step_to_avx => step_to_baseline (&mut self, time: f64) -> Result<(), String>
     }
 
     #[inline(always)]

@@ -84,6 +84,32 @@ pub enum Model {
     Elastic(ElasticModel),
 }
 
+/// A method `fn name(&mut self, ..) -> T` built for the x86-64 baseline and with AVX
+/// (`name_avx`), chosen at run time like the generated functions it calls, whose AVX builds it
+/// then inlines: the same operations in the same order (no FMA), so the same bits. `body` is
+/// an `#[inline(always)]` method of the same arguments that holds the work.
+macro_rules! avx_dispatched_method {
+    ($(#[$attribute:meta])* $visibility:vis fn $name:ident / $avx:ident => $body:ident
+        (&mut self $(, $argument:ident: $type:ty)*) -> $output:ty) => {
+        $(#[$attribute])*
+        $visibility fn $name(&mut self $(, $argument: $type)*) -> $output {
+            #[cfg(target_arch = "x86_64")]
+            if psu6_equations::kernel::avx() {
+                // SAFETY: the CPU has AVX.
+                return unsafe { self.$avx($($argument),*) };
+            }
+            self.$body($($argument),*)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx")]
+        unsafe fn $avx(&mut self $(, $argument: $type)*) -> $output {
+            self.$body($($argument),*)
+        }
+    };
+}
+pub(crate) use avx_dispatched_method;
+
 /// Each method of `Model` on whichever model it holds.
 macro_rules! either {
     ($self:expr, $m:ident => $body:expr) => {

@@ -3,8 +3,8 @@
 //! table (which the FMUs use as value references).
 
 use super::{
-    boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers, real_signal, state_body,
-    state_header, track_stroke, AccessError, OutsideStroke, Places, RowsOf, Settable, NONE,
+    avx_dispatched_method, boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers,
+    real_signal, state_body, state_header, track_stroke, AccessError, OutsideStroke, Places, RowsOf, Settable, NONE,
 };
 use nalgebra::Matrix6;
 use psu6_equations::kernel::condition;
@@ -246,20 +246,12 @@ impl RigidModel {
         if !self.dirty {
             return Ok(None);
         }
-        // Built for the baseline and with AVX like the generated functions it calls (the same
-        // bits either way).
-        #[cfg(target_arch = "x86_64")]
-        if psu6_equations::kernel::avx() {
-            // SAFETY: the CPU has AVX.
-            return unsafe { self.evaluate_avx() };
-        }
-        self.evaluate_baseline()
+        self.evaluate()
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    unsafe fn evaluate_avx(&mut self) -> Result<Option<String>, String> {
-        self.evaluate_baseline()
+    avx_dispatched_method! {
+        #[inline]
+        fn evaluate / evaluate_avx => evaluate_baseline (&mut self) -> Result<Option<String>, String>
     }
 
     #[inline(always)]
@@ -359,22 +351,12 @@ impl RigidModel {
         Ok(&self.derivatives)
     }
 
-    #[inline(never)]
-    fn compute_derivatives(&mut self, notice: &mut Option<String>) -> Result<(), String> {
-        // With AVX where the CPU has it, as `update`: the table's columns are then copied by
-        // 32-byte moves (the same bits either way).
-        #[cfg(target_arch = "x86_64")]
-        if psu6_equations::kernel::avx() {
-            // SAFETY: the CPU has AVX.
-            return unsafe { self.compute_derivatives_avx(notice) };
-        }
-        self.compute_derivatives_baseline(notice)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    unsafe fn compute_derivatives_avx(&mut self, notice: &mut Option<String>) -> Result<(), String> {
-        self.compute_derivatives_baseline(notice)
+    avx_dispatched_method! {
+        /// With AVX where the CPU has it, as `update`: the table's columns are then copied by
+        /// 32-byte moves.
+        #[inline(never)]
+        fn compute_derivatives / compute_derivatives_avx => compute_derivatives_baseline
+            (&mut self, notice: &mut Option<String>) -> Result<(), String>
     }
 
     #[inline(always)]
