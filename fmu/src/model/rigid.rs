@@ -83,7 +83,8 @@ impl OutputDerivatives {
     /// through the pose and rate.
     /// Filled in place: it is large, and moving it costs more than filling it. Gives the
     /// condition number where its gradient came with the kernel's certified one (the bits a
-    /// read computes), None where an SVD gave it.
+    /// read computes), None where an SVD gave it. Inlined into `compute_derivatives`'s AVX build,
+    /// where the columns' copies are 32-byte moves.
     #[inline(always)]
     fn fill(&mut self, d: &psu6_equations::Derivatives, lead: f64) -> Option<f64> {
         let (certified, gradient) = condition_gradient(d);
