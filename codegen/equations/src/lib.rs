@@ -5,7 +5,9 @@
 //! Print the code with `cargo run -p psu6-codegen -- --geometry FILE`.
 
 pub use psu6_kernel as kernel;
-pub use psu6_kernel::{Derivatives, ElasticDerivatives, ElasticSolution, PoseError, SliderMotion, Solution};
+pub use psu6_kernel::{
+    Derivatives, ElasticDerivatives, ElasticSolution, PoseError, SliderMotion, Solution, SolutionWithInverse,
+};
 
 /// Compiles the generated file `$file` of this package's OUT_DIR as module `$module` over the
 /// kernel, allowing the lints straight-line generated code trips: long literals, the
@@ -27,7 +29,7 @@ macro_rules! generated_module {
         $vis mod $module {
             use $crate::kernel::{
                 avx, sin_cos, solve_symmetric, solve_transposed, Derivatives, ElasticDerivatives, ElasticPartials, ElasticSolution, Pair,
-                PoseError, SliderMotion, Solution,
+                PoseError, SliderMotion, Solution, SolutionWithInverse, Terms,
             };
             include!(concat!(env!("OUT_DIR"), "/", $file));
         }

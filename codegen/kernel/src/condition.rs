@@ -41,9 +41,17 @@ avx_dispatched! {
 /// finite: use a general SVD then.
 pub fn condition_number / condition_number_baseline, condition_number_sse2, condition_number_avx
 (j: &Matrix) -> Option<f64> {
-    let inverse_transposed = inverse_transposed(j)?;
+    number_from_baseline(j, &inverse_transposed(j)?)
+}
+}
+
+avx_dispatched! {
+/// [`condition_number`] for a caller that has J⁻ᵀ already (the force solve's elimination
+/// gives it): the kernel's own J⁻ᵀ of `j`, for the same bits.
+pub fn condition_number_from / number_from_baseline, number_from_sse2, number_from_avx
+(j: &Matrix, inverse_transposed: &Matrix) -> Option<f64> {
     // λ_max of JᵀJ and of J⁻¹J⁻ᵀ side by side: their latencies overlap.
-    let [largest, inverse_largest] = largest_eigenvalues([gram(j), gram(&inverse_transposed)], &mut ())?;
+    let [largest, inverse_largest] = largest_eigenvalues([gram(j), gram(inverse_transposed)], &mut ())?;
     condition_from(largest, inverse_largest)
 }
 }
@@ -682,6 +690,9 @@ mod tests {
             let bound = unsafe { condition_bound_avx(&j, determinant) };
             assert_eq!(bound.to_bits(), condition_bound_baseline(&j, determinant).to_bits(), "matrix {k}");
             proven += usize::from(condition.is_some());
+            // From the inverse a caller has, the same bits.
+            let from = inverse_transposed(&j).and_then(|inverse| unsafe { number_from_avx(&j, &inverse) });
+            assert_eq!(from.map(f64::to_bits), condition.map(f64::to_bits), "matrix {k} from its inverse");
             let with_vectors = inverse_transposed(&j).and_then(|inverse| unsafe { vectors_avx(&j, &inverse) });
             let baseline = inverse_transposed(&j).and_then(|inverse| vectors_baseline(&j, &inverse));
             assert_eq!(bits(with_vectors), bits(baseline), "matrix {k} with vectors");

@@ -35,7 +35,7 @@ impl Derivatives {
     ) -> Result<Derivatives, E> {
         // One elimination gives the forces with `evaluate`'s bits and the inverse that serves
         // all 24 right-hand sides: a product each, no solve.
-        let Some((forces, determinant, inverse)) =
+        let Some((forces, determinant, Some(inverse))) =
             crate::solve::solve_and_inverse_transposed(&jacobian, &generalized_force)
         else {
             return Err(singular);

@@ -126,6 +126,40 @@ pub struct Solution {
     pub forces: [f64; 6],
 }
 
+/// What the rigid `evaluate` computes before its solve: the slider motion, J and the
+/// generalized forces Q.
+pub type Terms = (SliderMotion, [[f64; 6]; 6], [f64; 6]);
+
+/// A [`Solution`] and J⁻ᵀ from its solve's elimination, None where the inverse overflows.
+pub type SolutionWithInverse = (Solution, Option<[[f64; 6]; 6]>);
+
+impl Solution {
+    /// The forces from Jᵀ·F = Q, with the motion and J they come with; Err if J is singular.
+    #[inline(always)]
+    pub fn solve((slider_motion, jacobian, generalized_force): Terms) -> Result<Solution, PoseError> {
+        let Some((forces, determinant)) = solve_transposed(&jacobian, &generalized_force) else {
+            return Err(PoseError::SingularJacobian);
+        };
+        let SliderMotion { s, s_dot, s_ddot } = slider_motion;
+        Ok(Solution { s, s_dot, s_ddot, jacobian, determinant, forces })
+    }
+
+    /// [`Solution::solve`] and J⁻ᵀ from one elimination, each with the bits it has alone: the
+    /// condition number's inverse for little more than the solve. The inverse is None where
+    /// it overflows.
+    #[inline(always)]
+    pub fn solve_with_inverse(
+        (slider_motion, jacobian, generalized_force): Terms,
+    ) -> Result<SolutionWithInverse, PoseError> {
+        let Some((forces, determinant, inverse)) = solve::solve_and_inverse_transposed(&jacobian, &generalized_force)
+        else {
+            return Err(PoseError::SingularJacobian);
+        };
+        let SliderMotion { s, s_dot, s_ddot } = slider_motion;
+        Ok((Solution { s, s_dot, s_ddot, jacobian, determinant, forces }, inverse))
+    }
+}
+
 /// Everything the elastic `elastic_evaluate` computes at a state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ElasticSolution {

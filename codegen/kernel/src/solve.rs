@@ -57,9 +57,14 @@ pub fn inverse_transposed(jacobian: &[[f64; 6]; 6]) -> Option<[[f64; 6]; 6]> {
 
 /// [`solve_transposed`] and [`inverse_transposed`] from one elimination of [Jᵀ | b | I]: each
 /// column gets the same operations as in its own, so the bits are theirs, and the pivots are
-/// found once. None where either would be.
+/// found once. None where the solve would be; the inverse None where it alone would be (a
+/// regular J whose inverse overflows).
 #[inline(always)]
-pub fn solve_and_inverse_transposed(jacobian: &[[f64; 6]; 6], b: &[f64; 6]) -> Option<([f64; 6], f64, [[f64; 6]; 6])> {
+#[allow(clippy::type_complexity)] // the solve's pair and the inverse
+pub fn solve_and_inverse_transposed(
+    jacobian: &[[f64; 6]; 6],
+    b: &[f64; 6],
+) -> Option<([f64; 6], f64, Option<[[f64; 6]; 6]>)> {
     // And a column of zeros: rows of 14 split into whole pairs, where 13 had an AVX build pad
     // a pair with a `vmovq` that valgrind 3.19 cannot decode.
     let mut rows: [[f64; 14]; 6] = core::array::from_fn(|i| {
@@ -73,10 +78,8 @@ pub fn solve_and_inverse_transposed(jacobian: &[[f64; 6]; 6], b: &[f64; 6]) -> O
     let inverse_pivots = eliminate_columns(&mut rows);
     let x = back_substitute(&rows, &inverse_pivots);
     let inverse = back_substitute_rows::<7, 14>(&rows, &inverse_pivots);
-    if !(regular(&rows) && inverse.as_flattened().iter().all(|v| v.is_finite())) {
-        return None;
-    }
-    Some((x, pivots_product(&rows), inverse))
+    let inverse = inverse.as_flattened().iter().all(|v| v.is_finite()).then_some(inverse);
+    regular(&rows).then(|| (x, pivots_product(&rows), inverse))
 }
 
 /// |det J|: the product of the eliminated matrix's pivots.
@@ -255,26 +258,30 @@ mod tests {
             state ^= state << 17;
             (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
-        let mut regular = 0;
+        let (mut regular, mut overflowing) = (0, 0);
         for k in 0..3_000 {
             let mut j: [[f64; 6]; 6] = core::array::from_fn(|_| core::array::from_fn(|_| uniform()));
-            // Some nearly or exactly singular, and some not finite.
+            // Some nearly or exactly singular, some not finite, and some regular but so small
+            // that the inverse overflows.
             match k % 10 {
                 0 => j[4] = j[1],
                 1 => j[4] = j[1].map(|v| v * (1.0 + 1e-13)),
                 2 => j[2][3] = f64::NAN,
+                3 => j = j.map(|row| row.map(|v| v * 1e-308)),
                 _ => {}
             }
             let b: [f64; 6] = core::array::from_fn(|_| 100.0 * uniform());
             let joint = super::solve_and_inverse_transposed(&j, &b);
-            let apart = solve_transposed(&j, &b).zip(super::inverse_transposed(&j));
-            let bits = |(x, d, inverse): ([f64; 6], f64, [[f64; 6]; 6])| {
-                (x.map(f64::to_bits), d.to_bits(), inverse.map(|row| row.map(f64::to_bits)))
+            let apart = solve_transposed(&j, &b).map(|(x, d)| (x, d, super::inverse_transposed(&j)));
+            let bits = |(x, d, inverse): ([f64; 6], f64, Option<[[f64; 6]; 6]>)| {
+                (x.map(f64::to_bits), d.to_bits(), inverse.map(|inverse| inverse.map(|row| row.map(f64::to_bits))))
             };
-            assert_eq!(joint.map(bits), apart.map(|((x, d), inverse)| bits((x, d, inverse))), "{j:?}");
+            assert_eq!(joint.map(bits), apart.map(bits), "{j:?}");
             regular += usize::from(joint.is_some());
+            overflowing += usize::from(joint.is_some_and(|(_, _, inverse)| inverse.is_none()));
         }
-        assert!((2_000..2_800).contains(&regular), "{regular}");
+        assert!((1_900..2_100).contains(&regular), "{regular}");
+        assert!((50..300).contains(&overflowing), "{overflowing}");
     }
 
     #[test]

@@ -312,24 +312,30 @@ pub fn emit(
     let mut all_roots = motion_roots;
     all_roots.extend(&jacobian);
     all_roots.extend(eq.generalized_force);
-    let evaluate = emitter.dispatched_function(
-        &FunctionSpec {
-            signature: rigid_signature("evaluate", quote!(Result<Solution, PoseError>)),
-            doc: " Slider motion, the Jacobian and the slider driving forces F from the Lagrange equations: Jᵀ·F = d/dt(∂L/∂q̇) − ∂L/∂q − Q_load. `load` is (Fx, Fy, Fz, Mx, My, Mz) at O0 in platform axes; `platform` the inertial values in `PlatformInertia::values` order.",
-            roots: all_roots,
-        },
-        |body| {
-            let (a, b, c) = (body.array(&s), body.array(&s_dot), body.array(&s_ddot));
-            let j = jacobian_tokens(body);
-            let q = body.array(&eq.generalized_force);
-            quote! {
-                let jacobian = #j;
-                let Some((forces, determinant)) = solve_transposed(&jacobian, &#q) else {
-                    return Err(PoseError::SingularJacobian);
-                };
-                Ok(Solution { s: #a, s_dot: #b, s_ddot: #c, jacobian, determinant, forces })
-            }
-        },
+    // Two functions, each with its own body (as every generated function has): an inlined
+    // common one, its result taken apart by `?`, compiles `evaluate`'s guards less well.
+    let evaluate_then = |name: &str, output: TokenStream, doc: &'static str, solve: TokenStream| {
+        emitter.dispatched_function(
+            &FunctionSpec { signature: rigid_signature(name, output), doc, roots: all_roots.clone() },
+            |body| {
+                let (a, b, c) = (body.array(&s), body.array(&s_dot), body.array(&s_ddot));
+                let j = jacobian_tokens(body);
+                let q = body.array(&eq.generalized_force);
+                quote!(#solve((SliderMotion { s: #a, s_dot: #b, s_ddot: #c }, #j, #q)))
+            },
+        )
+    };
+    let evaluate = evaluate_then(
+        "evaluate",
+        quote!(Result<Solution, PoseError>),
+        " Slider motion, the Jacobian and the slider driving forces F from the Lagrange equations: Jᵀ·F = d/dt(∂L/∂q̇) − ∂L/∂q − Q_load. `load` is (Fx, Fy, Fz, Mx, My, Mz) at O0 in platform axes; `platform` the inertial values in `PlatformInertia::values` order.",
+        quote!(Solution::solve),
+    );
+    let evaluate_with_inverse = evaluate_then(
+        "evaluate_with_inverse",
+        quote!(Result<SolutionWithInverse, PoseError>),
+        " `evaluate`'s solution, the same bits, and J⁻ᵀ from the same elimination (for the condition number): None where it overflows.",
+        quote!(Solution::solve_with_inverse),
     );
 
     // With the derivatives' pairs: they pair the primal nodes as before, and more.
@@ -385,6 +391,7 @@ pub fn emit(
         #jacobian_fn
         #motion
         #evaluate
+        #evaluate_with_inverse
         #derivatives_fn
         #elastic
     };
