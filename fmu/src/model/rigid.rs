@@ -29,6 +29,7 @@ pub struct RigidModel {
     /// number yet (it is computed when read, or when the cheap bound cannot clear the pose).
     jacobian: [[f64; 6]; 6],
     condition_known: bool,
+    inverse: InverseWithTheSolve,
     /// ∂(25 Real outputs)/∂(24 inputs) at the last valid evaluation, once asked for.
     derivatives: OutputDerivatives,
     derivatives_known: bool,
@@ -53,12 +54,31 @@ impl Default for RigidModel {
             // Before a valid evaluation the output reads 0, like the others.
             jacobian: [[0.0; 6]; 6],
             condition_known: true,
+            inverse: InverseWithTheSolve::default(),
             derivatives: OutputDerivatives([[0.0; 25]; 24]),
             derivatives_known: false,
             rows_of: RowsOf::default(),
             dirty: true,
             inputs_time: 0.0,
         }
+    }
+}
+
+/// J⁻ᵀ formed with the force solve, for the condition number. An importer that read κ after
+/// one evaluation will likely read it after the next, and the solve's own elimination gives the
+/// inverse for a fraction of a separate one (the same bits). A cache: two models that differ in
+/// it alone are equal.
+#[derive(Clone, Copy, Debug, Default)]
+struct InverseWithTheSolve {
+    /// κ was read since `update` last evaluated: its next evaluation forms J⁻ᵀ with the solve.
+    wanted: bool,
+    /// J⁻ᵀ of the last valid evaluation, where it formed it (and it did not overflow).
+    of_the_jacobian: Option<[[f64; 6]; 6]>,
+}
+
+impl PartialEq for InverseWithTheSolve {
+    fn eq(&self, _: &InverseWithTheSolve) -> bool {
+        true
     }
 }
 
@@ -196,11 +216,15 @@ fn non_finite_output(outputs: &[&[f64; 6]; 4], a: &Arguments) -> String {
     }
 }
 
-/// The exact 2-norm condition number: the kernel's certified method, or an SVD where it finds
-/// no certificate (a Jacobian too near singular for its inverse to be trusted).
-fn condition_number(jacobian: &[[f64; 6]; 6]) -> f64 {
-    condition::condition_number(jacobian)
-        .unwrap_or_else(|| psu6_model::kinematics::condition_number(&Matrix6::from_fn(|i, j| jacobian[i][j])))
+/// The exact 2-norm condition number: the kernel's certified method (from J⁻ᵀ where the solve
+/// gave it), or an SVD where it finds no certificate (a Jacobian too near singular for its
+/// inverse to be trusted).
+fn condition_number(jacobian: &[[f64; 6]; 6], inverse_transposed: Option<&[[f64; 6]; 6]>) -> f64 {
+    match inverse_transposed {
+        Some(inverse) => condition::condition_number_from(jacobian, inverse),
+        None => condition::condition_number(jacobian),
+    }
+    .unwrap_or_else(|| psu6_model::kinematics::condition_number(&Matrix6::from_fn(|i, j| jacobian[i][j])))
 }
 
 impl RigidModel {
@@ -260,26 +284,39 @@ impl RigidModel {
         self.dirty = false;
         self.reachable = false;
         check_inputs(&TABLE, &self.values)?;
+        let with_inverse = std::mem::take(&mut self.inverse.wanted);
         let a = self.arguments();
         // Unchecked: the inputs were checked just above, the platform when initialization ended
         // (a non-finite one set before then shows as a non-finite output, named below).
-        let result = psu6_equations::evaluate_unchecked(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform);
-        match &result {
-            Ok(solution) => self.accept(solution),
-            Err(e) => Err(describe(e)),
+        let (q, q_dot, q_ddot, load, platform) = (&a.q, &a.q_dot, a.q_ddot, a.load, a.platform);
+        if with_inverse {
+            match &psu6_equations::evaluate_with_inverse_unchecked(q, q_dot, q_ddot, load, platform) {
+                Ok((solution, inverse)) => self.accept(solution, inverse.as_ref()),
+                Err(e) => Err(describe(e)),
+            }
+        } else {
+            match &psu6_equations::evaluate_unchecked(q, q_dot, q_ddot, load, platform) {
+                Ok(solution) => self.accept(solution, None),
+                Err(e) => Err(describe(e)),
+            }
         }
     }
 
-    /// Takes a solution of the inputs as the outputs, unless it is too near a singularity or
-    /// not finite (then Err, and nothing changes); the stroke notice, if any.
+    /// Takes a solution of the inputs, with J⁻ᵀ where the solve formed it, as the outputs,
+    /// unless it is too near a singularity or not finite (then Err, and nothing changes); the
+    /// stroke notice, if any.
     #[inline(always)]
-    fn accept(&mut self, solution: &Solution) -> Result<Option<String>, String> {
+    fn accept(
+        &mut self,
+        solution: &Solution,
+        inverse_transposed: Option<&[[f64; 6]; 6]>,
+    ) -> Result<Option<String>, String> {
         let Solution { s, s_dot, s_ddot, jacobian, determinant, forces } = solution;
         let determinant = *determinant;
         // The exact condition number only where the bound cannot clear the pose.
         let largest = self.values[rigid::MAX_JACOBIAN_CONDITION];
-        let condition =
-            (condition::condition_bound(jacobian, determinant) > largest).then(|| condition_number(jacobian));
+        let condition = (condition::condition_bound(jacobian, determinant) > largest)
+            .then(|| condition_number(jacobian, inverse_transposed));
         if let Some(condition) = condition.filter(|c| c.is_nan() || *c > largest) {
             return Err(format!(
                 "the Jacobian condition number {condition:.4e} exceeds max_jacobian_condition = {largest:e}: the pose is too near a singularity"
@@ -296,6 +333,7 @@ impl RigidModel {
         // In two halves: each is copied inline, the whole (288 bytes) by a call to memcpy.
         self.jacobian[..3].copy_from_slice(&jacobian[..3]);
         self.jacobian[3..].copy_from_slice(&jacobian[3..]);
+        self.inverse.of_the_jacobian = inverse_transposed.copied();
         self.condition_known = condition.is_some();
         self.derivatives_known = false;
         if let Some(condition) = condition {
@@ -394,7 +432,8 @@ impl RigidModel {
         // Borrowed where it is: moving these 7 kB out of the Result is a memcpy.
         let result = psu6_equations::evaluate_derivatives_unchecked(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform);
         let Ok(d) = &result else { return false };
-        match self.accept(&d.solution) {
+        // Without the inverse: its copy would cost every Jacobian, and the derivatives give κ.
+        match self.accept(&d.solution, None) {
             Ok(stroke) => *notice = stroke,
             Err(_) => return false,
         }
@@ -449,9 +488,11 @@ impl RigidModel {
     #[inline]
     fn condition_up_to_date(&mut self) {
         if !self.condition_known {
-            self.values[rigid::JACOBIAN_CONDITION] = condition_number(&self.jacobian);
+            self.values[rigid::JACOBIAN_CONDITION] =
+                condition_number(&self.jacobian, self.inverse.of_the_jacobian.as_ref());
             self.condition_known = true;
         }
+        self.inverse.wanted = true;
     }
 
     #[inline]
@@ -475,7 +516,7 @@ impl RigidModel {
         let mut bytes = state_header(Self::MAGIC, Self::SERIALIZED_SIZE);
         let mut values = self.values;
         if !self.condition_known {
-            values[rigid::JACOBIAN_CONDITION] = condition_number(&self.jacobian);
+            values[rigid::JACOBIAN_CONDITION] = condition_number(&self.jacobian, self.inverse.of_the_jacobian.as_ref());
         }
         for v in values.iter().chain([&self.inputs_time]) {
             bytes.extend_from_slice(&v.to_le_bytes());
@@ -570,6 +611,36 @@ mod tests {
                 assert!((read / expected - 1.0).abs() < 1e-13, "{read} against {expected}");
             }
         }
+    }
+
+    /// Read after each evaluation, κ comes from the inverse that the next evaluation's solve
+    /// formed: the bits of one computed alone. Unread, the next evaluation forms none.
+    #[test]
+    fn a_condition_read_each_step_has_the_bits_of_one_computed_alone() {
+        let rig = rig();
+        let mut rng = SplitMix64::new(13);
+        let refs: Vec<u32> = rigid::INPUTS.map(|vr| vr as u32).collect();
+        let mut reading = RigidModel::default();
+        let mut step = |model: &mut RigidModel, motion: &psu6_model::Motion| {
+            let inputs = rigid::inputs(motion, &psu6_model::Wrench::default());
+            model.set_reals(&refs, &inputs, Settable::InputsAndParameters).unwrap();
+            model.update().unwrap();
+        };
+        for k in 0..200 {
+            let motion = random_motion(&rig, &mut rng);
+            step(&mut reading, &motion);
+            assert_eq!(reading.inverse.of_the_jacobian.is_some(), k > 0, "step {k}: formed after a read");
+            let read = reading.get_real(rigid::JACOBIAN_CONDITION as u32).unwrap();
+            let mut alone = at(&motion, None);
+            alone.update().unwrap();
+            assert!(alone.inverse.of_the_jacobian.is_none());
+            let expected = alone.get_real(rigid::JACOBIAN_CONDITION as u32).unwrap();
+            assert_eq!(read.to_bits(), expected.to_bits(), "step {k}: {read} against {expected}");
+        }
+        let motion = random_motion(&rig, &mut rng);
+        step(&mut reading, &motion);
+        step(&mut reading, &motion);
+        assert!(reading.inverse.of_the_jacobian.is_none(), "κ unread since the evaluation before");
     }
 
     /// Where the bound cannot clear the pose, the exact number decides.
