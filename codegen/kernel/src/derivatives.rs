@@ -27,7 +27,7 @@ impl Derivatives {
     /// convert: each move of these 7 kB is a memcpy.
     #[inline(always)]
     pub fn new<E>(
-        (slider_motion, jacobian, generalized_force): (crate::SliderMotion, [[f64; 6]; 6], [f64; 6]),
+        terms: crate::Terms,
         motion: [[f64; 18]; 24],
         jacobian_derivatives: [[[f64; 6]; 6]; 6],
         generalized_force_derivatives: [[f64; 24]; 6],
@@ -35,13 +35,9 @@ impl Derivatives {
     ) -> Result<Derivatives, E> {
         // One elimination gives the forces with `evaluate`'s bits and the inverse that serves
         // all 24 right-hand sides: a product each, no solve.
-        let Some((forces, determinant, Some(inverse))) =
-            crate::solve::solve_and_inverse_transposed(&jacobian, &generalized_force)
-        else {
+        let Ok((solution, Some(inverse))) = crate::Solution::solve_with_inverse(terms) else {
             return Err(singular);
         };
-        let crate::SliderMotion { s, s_dot, s_ddot } = slider_motion;
-        let solution = crate::Solution { s, s_dot, s_ddot, jacobian, determinant, forces };
         let columns: [[f64; 6]; 6] = core::array::from_fn(|c| core::array::from_fn(|r| inverse[r][c]));
         // A loop, not `array::from_fn`: its closure would not be inlined into an AVX build.
         let mut force_derivatives = [[0.0; 6]; 24];
