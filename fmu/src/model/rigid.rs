@@ -621,7 +621,7 @@ mod tests {
         let mut rng = SplitMix64::new(13);
         let refs: Vec<u32> = rigid::INPUTS.map(|vr| vr as u32).collect();
         let mut reading = RigidModel::default();
-        let mut step = |model: &mut RigidModel, motion: &psu6_model::Motion| {
+        let step = |model: &mut RigidModel, motion: &psu6_model::Motion| {
             let inputs = rigid::inputs(motion, &psu6_model::Wrench::default());
             model.set_reals(&refs, &inputs, Settable::InputsAndParameters).unwrap();
             model.update().unwrap();
