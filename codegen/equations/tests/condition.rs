@@ -1,5 +1,6 @@
 //! The kernel's certified condition number against nalgebra's SVD, and its cheap bound, on the
-//! generated Jacobians of random states of the built rig and the skew rig.
+//! generated Jacobians of random states of the built rig and the skew rig; and the J⁻ᵀ that
+//! `evaluate_with_inverse` forms for it.
 
 use nalgebra::Matrix6;
 use psu6_equations::kernel::condition::{condition_bound, condition_number};
@@ -43,5 +44,87 @@ fn the_certified_condition_number_is_the_svds_on_both_rigs() {
         // The bound never falls below 1.93κ, and neither rig needs the SVD fallback.
         assert!(tightest >= 1.93, "{name}: {tightest}");
         assert_eq!(uncertified, 0, "{name}");
+    }
+}
+
+/// The generated `evaluate_with_inverse` (and its baseline build).
+type EvaluateWithInverse = fn(
+    &[f64; 6],
+    &[f64; 6],
+    &[f64; 6],
+    &[f64; 6],
+    &[f64; 10],
+) -> Result<psu6_equations::SolutionWithInverse, psu6_equations::PoseError>;
+
+fn bits(values: &[f64]) -> Vec<u64> {
+    values.iter().map(|v| v.to_bits()).collect()
+}
+
+/// The bits of every number of a solution.
+fn solution_bits(solution: &psu6_equations::Solution) -> Vec<u64> {
+    let mut all = [solution.s, solution.s_dot, solution.s_ddot, solution.forces].concat();
+    all.extend(solution.jacobian.as_flattened());
+    all.push(solution.determinant);
+    bits(&all)
+}
+
+/// What a comparison reads of `evaluate_with_inverse`: the solution's bits and the inverse's,
+/// or the error's text.
+type Outcome = Result<(Vec<u64>, Option<Vec<u64>>), String>;
+
+fn outcome(result: &Result<psu6_equations::SolutionWithInverse, psu6_equations::PoseError>) -> Outcome {
+    match result {
+        Ok((solution, inverse)) => Ok((solution_bits(solution), inverse.map(|m| bits(m.as_flattened())))),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// `evaluate_with_inverse` gives `evaluate`'s solution bit for bit (or its error) and J⁻ᵀ, from
+/// which the condition number has the bits of the one computed from J alone; its AVX build
+/// gives the baseline's bits. On both rigs, every tenth state outside the workspace.
+#[test]
+#[allow(clippy::needless_range_loop)] // rows and columns by index
+fn the_solve_with_its_inverse_gives_the_solution_and_the_condition_numbers_bits() {
+    use psu6_equations::kernel::condition::condition_number_from;
+    let rigs: [(common::Generated, EvaluateWithInverse, EvaluateWithInverse); 2] = [
+        (common::built(), psu6_equations::evaluate_with_inverse, psu6_equations::evaluate_with_inverse_baseline),
+        (common::skew(), common::skew_rig::evaluate_with_inverse, common::skew_rig::evaluate_with_inverse_baseline),
+    ];
+    for (generated, with_inverse, baseline) in rigs {
+        let (platform, mut rng) = (generated.rig.platform.values(), SplitMix64::new(17));
+        let (mut inverted, mut failed) = (0, 0);
+        for k in 0..2_000 {
+            let motion = random_motion(&generated.rig, &mut rng);
+            let (mut q, q_dot, q_ddot): ([f64; 6], [f64; 6], [f64; 6]) =
+                (motion.q.into(), motion.qd.into(), motion.qdd.into());
+            if k % 10 == 0 {
+                q[2] += 0.5 * (1.0 + rng.symmetric());
+            }
+            let load: [f64; 6] = rng.vector6([300.0, 300.0, 300.0, 60.0, 60.0, 60.0]).into();
+            let with = with_inverse(&q, &q_dot, &q_ddot, &load, &platform);
+            let joint = outcome(&with);
+            assert_eq!(joint, outcome(&baseline(&q, &q_dot, &q_ddot, &load, &platform)), "state {k}: the builds");
+            let alone = (generated.evaluate)(&q, &q_dot, &q_ddot, &load, &platform);
+            let solution_alone = alone.as_ref().map(solution_bits).map_err(|e| e.to_string());
+            assert_eq!(joint.map(|(solution, _)| solution), solution_alone, "state {k}");
+            let Ok((solution, Some(inverse))) = with else {
+                failed += 1;
+                continue;
+            };
+            inverted += 1;
+            let j = solution.jacobian;
+            for r in 0..6 {
+                for c in 0..6 {
+                    // Relative to the terms' size: J's columns differ in units (m/m, m/rad).
+                    let product: f64 = (0..6).map(|i| j[i][r] * inverse[i][c]).sum();
+                    let size: f64 = (0..6).map(|i| (j[i][r] * inverse[i][c]).abs()).sum();
+                    let error = (product - f64::from(r == c)).abs();
+                    assert!(error <= 1e-12 * size, "state {k}: (Jᵀ·J⁻ᵀ)[{r}][{c}] = {product}");
+                }
+            }
+            let from_inverse = condition_number_from(&j, &inverse).map(f64::to_bits);
+            assert_eq!(from_inverse, condition_number(&j).map(f64::to_bits), "state {k}: κ");
+        }
+        assert!(inverted > 1_600 && failed > 20, "{inverted} inverted, {failed} unreachable");
     }
 }
