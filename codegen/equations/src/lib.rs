@@ -28,8 +28,8 @@ macro_rules! generated_module {
         )]
         $vis mod $module {
             use $crate::kernel::{
-                avx, sin_cos, solve_symmetric, solve_transposed, Derivatives, ElasticDerivatives, ElasticPartials, ElasticSolution, Pair,
-                PoseError, SliderMotion, Solution, SolutionWithInverse, Terms,
+                avx, sin_cos, solve_symmetric, Derivatives, ElasticDerivatives, ElasticPartials, ElasticSolution, Pair, PoseError,
+                SliderMotion, Solution, SolutionWithInverse,
             };
             include!(concat!(env!("OUT_DIR"), "/", $file));
         }
