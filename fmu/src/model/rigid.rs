@@ -488,11 +488,15 @@ impl RigidModel {
     #[inline]
     fn condition_up_to_date(&mut self) {
         if !self.condition_known {
-            self.values[rigid::JACOBIAN_CONDITION] =
-                condition_number(&self.jacobian, self.inverse.of_the_jacobian.as_ref());
+            self.values[rigid::JACOBIAN_CONDITION] = self.condition_of_the_jacobian();
             self.condition_known = true;
         }
         self.inverse.wanted = true;
+    }
+
+    /// The condition number of the last valid evaluation's Jacobian, from its J⁻ᵀ if it has one.
+    fn condition_of_the_jacobian(&self) -> f64 {
+        condition_number(&self.jacobian, self.inverse.of_the_jacobian.as_ref())
     }
 
     #[inline]
@@ -516,7 +520,7 @@ impl RigidModel {
         let mut bytes = state_header(Self::MAGIC, Self::SERIALIZED_SIZE);
         let mut values = self.values;
         if !self.condition_known {
-            values[rigid::JACOBIAN_CONDITION] = condition_number(&self.jacobian, self.inverse.of_the_jacobian.as_ref());
+            values[rigid::JACOBIAN_CONDITION] = self.condition_of_the_jacobian();
         }
         for v in values.iter().chain([&self.inputs_time]) {
             bytes.extend_from_slice(&v.to_le_bytes());
@@ -562,13 +566,18 @@ mod tests {
 
     fn at(motion: &psu6_model::Motion, largest: Option<f64>) -> RigidModel {
         let mut model = RigidModel::default();
-        let inputs = rigid::inputs(motion, &psu6_model::Wrench::default());
-        let refs: Vec<u32> = rigid::INPUTS.map(|vr| vr as u32).collect();
-        model.set_reals(&refs, &inputs, Settable::InputsAndParameters).unwrap();
+        set_motion(&mut model, motion);
         if let Some(largest) = largest {
             model.values[rigid::MAX_JACOBIAN_CONDITION] = largest;
         }
         model
+    }
+
+    /// Sets the model's 24 inputs to `motion` without load.
+    fn set_motion(model: &mut RigidModel, motion: &psu6_model::Motion) {
+        let inputs = rigid::inputs(motion, &psu6_model::Wrench::default());
+        let refs: Vec<u32> = rigid::INPUTS.map(|vr| vr as u32).collect();
+        model.set_reals(&refs, &inputs, Settable::InputsAndParameters).unwrap();
     }
 
     /// A derivative call that evaluates gives the evaluation's stroke notice, once: the step or
@@ -619,11 +628,9 @@ mod tests {
     fn a_condition_read_each_step_has_the_bits_of_one_computed_alone() {
         let rig = rig();
         let mut rng = SplitMix64::new(13);
-        let refs: Vec<u32> = rigid::INPUTS.map(|vr| vr as u32).collect();
         let mut reading = RigidModel::default();
         let step = |model: &mut RigidModel, motion: &psu6_model::Motion| {
-            let inputs = rigid::inputs(motion, &psu6_model::Wrench::default());
-            model.set_reals(&refs, &inputs, Settable::InputsAndParameters).unwrap();
+            set_motion(model, motion);
             model.update().unwrap();
         };
         for k in 0..200 {
