@@ -28,7 +28,7 @@ fn worst_difference(generated: &common::Generated, derivatives: EvaluateDerivati
         let [q, q_dot, q_ddot, l] = split(&inputs);
         let d = derivatives(&q, &q_dot, &q_ddot, &l, &platform).unwrap();
         // Generated ∂output/∂input, outputs as in `outputs`.
-        let analytic = |o: usize, u: usize| if o < 18 { d.motion[u][o] } else { d.force_derivatives[u][o - 18] };
+        let analytic = |o: usize, u: usize| if o < 18 { d.motion[u][o] } else { d.force_derivatives[o - 18][u] };
         let mut scale = [0.0f64; 24];
         for (o, s) in scale.iter_mut().enumerate() {
             *s = (0..24).map(|u| analytic(o, u).abs()).fold(0.0, f64::max);

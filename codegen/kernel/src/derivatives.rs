@@ -16,8 +16,8 @@ pub struct Derivatives {
     pub jacobian_derivatives: [[[f64; 6]; 6]; 6],
     /// `[u][r]`: ∂/∂u of r = s₁…s₆, ṡ₁…ṡ₆, s̈₁…s̈₆ (by input, as the FMUs' tables).
     pub motion: [[f64; 18]; 24],
-    /// `[u][i]`: ∂F_i/∂u.
-    pub force_derivatives: [[f64; 6]; 24],
+    /// `[i][u]`: ∂F_i/∂u.
+    pub force_derivatives: [[f64; 24]; 6],
 }
 
 impl Derivatives {
@@ -38,27 +38,59 @@ impl Derivatives {
         let Ok((solution, Some(inverse))) = crate::Solution::solve_with_inverse(terms) else {
             return Err(singular);
         };
-        let columns: [[f64; 6]; 6] = core::array::from_fn(|c| core::array::from_fn(|r| inverse[r][c]));
-        // A loop, not `array::from_fn`: its closure would not be inlined into an AVX build.
-        let mut force_derivatives = [[0.0; 6]; 24];
-        for (u, derivative) in force_derivatives.iter_mut().enumerate() {
-            let mut rhs: [f64; 6] = core::array::from_fn(|i| generalized_force_derivatives[i][u]);
-            if u < 6 {
-                let through_jacobian = combination(&jacobian_derivatives[u], &solution.forces);
-                for (r, t) in rhs.iter_mut().zip(through_jacobian) {
-                    *r -= t;
-                }
-            }
-            *derivative = combination(&columns, &rhs);
-        }
-        Ok(Derivatives {
+        let mut derivatives = Ok(Derivatives {
             solution,
             jacobian_inverse_transposed: inverse,
             jacobian_derivatives,
             motion,
-            force_derivatives,
-        })
+            force_derivatives: [[0.0; 24]; 6],
+        });
+        if let Ok(d) = &mut derivatives {
+            force_derivatives(
+                &d.jacobian_inverse_transposed,
+                &d.solution.forces,
+                &d.jacobian_derivatives,
+                &generalized_force_derivatives,
+                &mut d.force_derivatives,
+            );
+        }
+        derivatives
     }
+}
+
+crate::avx_dispatched! {
+/// ∂F = J⁻ᵀ·(∂Q − ∂Jᵀ·F) into `force_derivatives` by force row (`[i][u]`), each row's 24
+/// columns side by side, which vectorize. Out of line: inlined into the generated function, its
+/// rows competed for registers with the generated values (as many instructions as a loop over
+/// the columns).
+pub fn force_derivatives / force_derivatives_baseline, force_derivatives_sse2, force_derivatives_avx
+(
+    inverse: &[[f64; 6]; 6],
+    forces: &[f64; 6],
+    jacobian_derivatives: &[[[f64; 6]; 6]; 6],
+    generalized_force_derivatives: &[[f64; 24]; 6],
+    force_derivatives: &mut [[f64; 24]; 6]
+) {
+    // (∂Jᵀ/∂q_u·F)_k = Σ_m F_m·∂J_mk/∂q_u, and ∂J_mk/∂q_u = ∂J_mu/∂q_k (J = ∂s/∂q, the same
+    // expressions): row k's six pose columns are one combination.
+    let mut rhs = *generalized_force_derivatives;
+    for (row, derivatives) in rhs.iter_mut().zip(jacobian_derivatives) {
+        let through_jacobian = combination(derivatives, forces);
+        for (r, t) in row.iter_mut().zip(through_jacobian) {
+            *r -= t;
+        }
+    }
+    // ∂F_i = Σ_k (J⁻ᵀ)_ik·rhs_k, summed in k's order as a solve for each column would.
+    for (out, weights) in force_derivatives.iter_mut().zip(inverse) {
+        let mut sum = [0.0; 24];
+        for (row, &weight) in rhs.iter().zip(weights) {
+            for (s, v) in sum.iter_mut().zip(row) {
+                *s += v * weight;
+            }
+        }
+        *out = sum;
+    }
+}
 }
 
 /// Σ_k weights_k·vectors_k, summed in k's order: whole rows at a time, which vectorize.
@@ -147,5 +179,74 @@ impl ElasticDerivatives {
             length_gradients,
             length_gradient_partials: partials.length_gradients,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// ∂F column by column, as a solve for each input would sum: rhs = ∂Q/∂u − ∂Jᵀ/∂u·F from
+    /// ∂J/∂q_u itself, then J⁻ᵀ·rhs.
+    #[allow(clippy::needless_range_loop)] // columns by index
+    fn by_column(
+        inverse: &[[f64; 6]; 6],
+        forces: &[f64; 6],
+        jacobian_derivatives: &[[[f64; 6]; 6]; 6],
+        generalized_force_derivatives: &[[f64; 24]; 6],
+    ) -> [[f64; 24]; 6] {
+        let mut result = [[0.0; 24]; 6];
+        for u in 0..24 {
+            let mut rhs: [f64; 6] = core::array::from_fn(|k| generalized_force_derivatives[k][u]);
+            if u < 6 {
+                let through_jacobian = combination(&jacobian_derivatives[u], forces);
+                for (r, t) in rhs.iter_mut().zip(through_jacobian) {
+                    *r -= t;
+                }
+            }
+            let columns: [[f64; 6]; 6] = core::array::from_fn(|c| core::array::from_fn(|r| inverse[r][c]));
+            for (i, v) in combination(&columns, &rhs).into_iter().enumerate() {
+                result[i][u] = v;
+            }
+        }
+        result
+    }
+
+    #[test]
+    #[allow(clippy::needless_range_loop)] // a symmetric fill by index
+    fn the_force_rows_have_the_bits_of_a_solve_per_column_in_both_builds() {
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..500 {
+            let inverse: [[f64; 6]; 6] = core::array::from_fn(|_| core::array::from_fn(|_| uniform()));
+            let forces: [f64; 6] = core::array::from_fn(|_| 1e4 * uniform());
+            // ∂J_mk/∂q_u = ∂J_mu/∂q_k, as for any J = ∂s/∂q.
+            let mut jacobian_derivatives = [[[0.0; 6]; 6]; 6];
+            for u in 0..6 {
+                for m in 0..6 {
+                    for k in u..6 {
+                        let v = uniform();
+                        jacobian_derivatives[u][m][k] = v;
+                        jacobian_derivatives[k][m][u] = v;
+                    }
+                }
+            }
+            let generalized_force_derivatives: [[f64; 24]; 6] =
+                core::array::from_fn(|_| core::array::from_fn(|_| 1e3 * uniform()));
+            let arguments = (&inverse, &forces, &jacobian_derivatives, &generalized_force_derivatives);
+            let expected = by_column(arguments.0, arguments.1, arguments.2, arguments.3);
+            let bits = |m: &[[f64; 24]; 6]| m.as_flattened().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            let mut baseline = [[f64::NAN; 24]; 6];
+            force_derivatives_baseline(arguments.0, arguments.1, arguments.2, arguments.3, &mut baseline);
+            assert_eq!(bits(&baseline), bits(&expected));
+            let mut dispatched = [[f64::NAN; 24]; 6];
+            force_derivatives(arguments.0, arguments.1, arguments.2, arguments.3, &mut dispatched);
+            assert_eq!(bits(&dispatched), bits(&expected));
+        }
     }
 }

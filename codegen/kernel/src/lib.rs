@@ -33,10 +33,10 @@ pub fn avx() -> bool {
 /// for a test to compare the builds.
 macro_rules! avx_dispatched {
     ($(#[$attribute:meta])* pub fn $name:ident / $baseline:ident, $sse2:ident, $avx:ident
-        ($($argument:ident: $type:ty),*) -> $output:ty $body:block) => {
+        ($($argument:ident: $type:ty),*) $(-> $output:ty)? $body:block) => {
         $(#[$attribute])*
         #[inline]
-        pub fn $name($($argument: $type),*) -> $output {
+        pub fn $name($($argument: $type),*) $(-> $output)? {
             #[cfg(target_arch = "x86_64")]
             if $crate::avx() {
                 // SAFETY: the CPU has AVX.
@@ -46,16 +46,19 @@ macro_rules! avx_dispatched {
         }
 
         #[inline(always)]
-        fn $baseline($($argument: $type),*) -> $output $body
+        fn $baseline($($argument: $type),*) $(-> $output)? $body
 
         #[inline(never)]
-        fn $sse2($($argument: $type),*) -> $output {
+        fn $sse2($($argument: $type),*) $(-> $output)? {
             $baseline($($argument),*)
         }
 
+        // Out of line also in a caller built with AVX (a generated function), whose own values
+        // would compete with its registers.
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx")]
-        unsafe fn $avx($($argument: $type),*) -> $output {
+        #[inline(never)]
+        unsafe fn $avx($($argument: $type),*) $(-> $output)? {
             $baseline($($argument),*)
         }
     };

@@ -112,7 +112,7 @@ impl OutputDerivatives {
             // Entry by entry: `copy_from_slice` of these short rows is a call to memcpy each.
             *column = std::array::from_fn(|y| match y {
                 0..18 => d.motion[u][y],
-                18..24 => d.force_derivatives[u][y - 18],
+                18..24 => d.force_derivatives[y - 18][u],
                 // κ reads the pose only.
                 _ => {
                     if u < 6 {
