@@ -66,13 +66,16 @@ pub fn solve_and_inverse_transposed(
     b: &[f64; 6],
 ) -> Option<([f64; 6], f64, Option<[[f64; 6]; 6]>)> {
     // And a column of zeros: rows of 14 split into whole pairs, where 13 had an AVX build pad
-    // a pair with a `vmovq` that valgrind 3.19 cannot decode.
+    // a pair with a `vmovq` that valgrind 3.19 cannot decode. The identity's zeros are a value
+    // the compiler cannot see: as constants, the pivots' swaps became branches that padded
+    // pairs with that `vmovq` again. The same operations either way.
+    let zero = core::hint::black_box(0.0);
     let mut rows: [[f64; 14]; 6] = core::array::from_fn(|i| {
         core::array::from_fn(|j| match j {
             0..6 => jacobian[j][i],
             6 => b[i],
-            7..13 => f64::from(j - 7 == i),
-            _ => 0.0,
+            7..13 if j - 7 == i => 1.0,
+            _ => zero,
         })
     });
     let inverse_pivots = eliminate_columns(&mut rows);
