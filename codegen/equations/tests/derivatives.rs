@@ -6,7 +6,8 @@ use psu6_model::sample::{random_load, random_motion, SplitMix64};
 
 mod common;
 
-type EvaluateDerivatives = fn(&[f64; 6], &[f64; 6], &[f64; 6], &[f64; 6], &[f64; 10]) -> Result<Derivatives, PoseError>;
+type EvaluateDerivatives =
+    fn(&[f64; 6], &[f64; 6], &[f64; 6], &[f64; 6], &[f64; 10], &mut Derivatives) -> Result<(), PoseError>;
 
 /// The 25 outputs but the condition number, as one vector: s, ṡ, s̈, F.
 fn outputs(solution: &Solution) -> Vec<f64> {
@@ -26,7 +27,8 @@ fn worst_difference(generated: &common::Generated, derivatives: EvaluateDerivati
         let split =
             |u: &[f64; 24]| -> [[f64; 6]; 4] { std::array::from_fn(|k| u[6 * k..6 * k + 6].try_into().unwrap()) };
         let [q, q_dot, q_ddot, l] = split(&inputs);
-        let d = derivatives(&q, &q_dot, &q_ddot, &l, &platform).unwrap();
+        let mut d = Derivatives::ZERO;
+        derivatives(&q, &q_dot, &q_ddot, &l, &platform, &mut d).unwrap();
         // Generated ∂output/∂input, outputs as in `outputs`.
         let analytic = |o: usize, u: usize| if o < 18 { d.motion[u][o] } else { d.force_derivatives[o - 18][u] };
         let mut scale = [0.0f64; 24];

@@ -86,7 +86,8 @@ type EvaluateDerivatives = fn(
     &[f64; 6],
     &[f64; 6],
     &[f64; 10],
-) -> Result<psu6_equations::Derivatives, psu6_equations::PoseError>;
+    &mut psu6_equations::Derivatives,
+) -> Result<(), psu6_equations::PoseError>;
 
 /// The derivatives, paired (their own pairs besides `evaluate`'s) and one lane at a time, agree
 /// bit for bit on 2,000 states of `rig`.
@@ -94,14 +95,16 @@ fn compare_derivatives(rig: &Rig, paired: EvaluateDerivatives, one_lane: Evaluat
     let platform = rig.platform.values();
     let outcome =
         |derivatives: EvaluateDerivatives, q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6], load: &[f64; 6]| {
-            derivatives(q, q_dot, q_ddot, load, &platform)
-                .map(|d| {
+            let mut d = psu6_equations::Derivatives::ZERO;
+            derivatives(q, q_dot, q_ddot, load, &platform, &mut d)
+                .map(|()| {
                     let mut all = d.motion.as_flattened().to_vec();
                     let solution = &d.solution;
                     all.extend(solution.s.iter().chain(&solution.s_dot).chain(&solution.s_ddot));
                     all.extend(solution.jacobian.as_flattened());
                     all.push(solution.determinant);
                     all.extend(d.jacobian_derivatives.as_flattened().as_flattened());
+                    all.extend(d.generalized_force_derivatives.as_flattened());
                     all.extend(solution.forces);
                     all.extend(d.force_derivatives.as_flattened());
                     bits(&all)

@@ -5,7 +5,9 @@
 
 /// ∂/∂u of the rigid results, u the pose, rate, acceleration and load inputs in signal order,
 /// with the results themselves: the same bits as `evaluate`'s, so that a caller that needs both
-/// evaluates once.
+/// evaluates once. The generated `evaluate_derivatives` writes the symbolic ones into a caller's
+/// `Derivatives` as it computes each (a value stored is not live until the end of that long
+/// function, in a register or a spill), then [`Derivatives::solve`] completes them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Derivatives {
     pub solution: crate::Solution,
@@ -16,45 +18,50 @@ pub struct Derivatives {
     pub jacobian_derivatives: [[[f64; 6]; 6]; 6],
     /// `[u][r]`: ∂/∂u of r = s₁…s₆, ṡ₁…ṡ₆, s̈₁…s̈₆ (by input, as the FMUs' tables).
     pub motion: [[f64; 18]; 24],
+    /// `[i][u]`: ∂Q_i/∂u, which the forces' derivatives are solved from.
+    pub generalized_force_derivatives: [[f64; 24]; 6],
     /// `[i][u]`: ∂F_i/∂u.
     pub force_derivatives: [[f64; 24]; 6],
 }
 
 impl Derivatives {
-    /// From the slider motion, J, Q and their derivatives (`generalized_force_derivatives[i][u]`
-    /// = ∂Q_i/∂u), solving Jᵀ·F = Q as `evaluate` does; Err(`singular`) if J is singular.
-    /// Inlined, so that the generated arrays are built in place, and a Result, not an Option to
-    /// convert: each move of these 7 kB is a memcpy.
+    /// Every value zero: a buffer for `evaluate_derivatives` to write into.
+    pub const ZERO: Derivatives = Derivatives {
+        solution: crate::Solution {
+            s: [0.0; 6],
+            s_dot: [0.0; 6],
+            s_ddot: [0.0; 6],
+            jacobian: [[0.0; 6]; 6],
+            determinant: 0.0,
+            forces: [0.0; 6],
+        },
+        jacobian_inverse_transposed: [[0.0; 6]; 6],
+        jacobian_derivatives: [[[0.0; 6]; 6]; 6],
+        motion: [[0.0; 18]; 24],
+        generalized_force_derivatives: [[0.0; 24]; 6],
+        force_derivatives: [[0.0; 24]; 6],
+    };
+
+    /// Completes the derivatives from the slider motion, J and Q once the generated code has
+    /// written the motion's, J's and Q's: solves Jᵀ·F = Q as `evaluate` does and gives the
+    /// forces' derivatives; Err(`singular`) if J is singular.
     #[inline(always)]
-    pub fn new<E>(
-        terms: crate::Terms,
-        motion: [[f64; 18]; 24],
-        jacobian_derivatives: [[[f64; 6]; 6]; 6],
-        generalized_force_derivatives: [[f64; 24]; 6],
-        singular: E,
-    ) -> Result<Derivatives, E> {
+    pub fn solve<E>(&mut self, terms: crate::Terms, singular: E) -> Result<(), E> {
         // One elimination gives the forces with `evaluate`'s bits and the inverse that serves
         // all 24 right-hand sides: a product each, no solve.
         let Ok((solution, Some(inverse))) = crate::Solution::solve_with_inverse(terms) else {
             return Err(singular);
         };
-        let mut derivatives = Ok(Derivatives {
-            solution,
-            jacobian_inverse_transposed: inverse,
-            jacobian_derivatives,
-            motion,
-            force_derivatives: [[0.0; 24]; 6],
-        });
-        if let Ok(d) = &mut derivatives {
-            force_derivatives(
-                &d.jacobian_inverse_transposed,
-                &d.solution.forces,
-                &d.jacobian_derivatives,
-                &generalized_force_derivatives,
-                &mut d.force_derivatives,
-            );
-        }
-        derivatives
+        self.solution = solution;
+        self.jacobian_inverse_transposed = inverse;
+        force_derivatives(
+            &inverse,
+            &solution.forces,
+            &self.jacobian_derivatives,
+            &self.generalized_force_derivatives,
+            &mut self.force_derivatives,
+        );
+        Ok(())
     }
 }
 

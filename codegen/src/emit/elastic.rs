@@ -51,6 +51,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
             signature: signature("elastic_evaluate", quote!(Result<ElasticSolution, PoseError>)),
             doc: " The elastic-strut model at a state: the actual pose q and its rate, the sliders' commanded motion and the load. Lagrange's M·q̈ = −R(0), then the slider forces F from the sliders' Euler–Lagrange equations with q̈. `spring` is (k, c).",
             roots: first.clone(),
+            ..Default::default()
         },
         |body| {
             let (mass_matrix, rhs) = mass_matrix_and_rhs(body, eq);
@@ -71,6 +72,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
             signature: signature("elastic_acceleration", quote!(Result<[f64; 6], PoseError>)),
             doc: " The actual acceleration q̈ alone, as `elastic_evaluate` computes it (for integrators: neither the slider forces nor the tensions).",
             roots: eq.acceleration_roots(),
+            ..Default::default()
         },
         |body| {
             let (mass_matrix, rhs) = mass_matrix_and_rhs(body, eq);
@@ -86,6 +88,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
             signature: quote!(fn strut_length_gradients(q: &[f64; 6], sliders: &SliderMotion) -> Result<[[f64; 6]; 6], PoseError>),
             doc: " Row i: the gradient of strut i's length in the actual pose q, the sliders at `sliders.s` (K_e = k·Σ∇l_i·∇l_iᵀ).",
             roots: gradients.clone(),
+            ..Default::default()
         },
         |body| {
             let rows = gradients.chunks(6).map(|row| body.array(row));
@@ -99,6 +102,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
             signature: signature("elastic_derivatives", quote!(Result<ElasticDerivatives, PoseError>)),
             doc: " The derivatives of q̈, the slider forces and the tensions with respect to q, q̇, the slider motion and the load, by forward mode on the equations' DAG and the solve for q̈ (see `ElasticDerivatives`); with M and the length gradients' partials for the natural frequencies.",
             roots: derivative_roots,
+            ..Default::default()
         },
         |body| {
             let (mass_matrix, rhs) = mass_matrix_and_rhs(body, eq);

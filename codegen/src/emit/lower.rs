@@ -36,16 +36,19 @@ pub struct Body<'a> {
     idents: HashMap<Expr, Ident>,
     pair_idents: HashMap<usize, Ident>,
     splats: HashMap<Expr, Ident>,
+    /// Where to write each stored root as soon as it has a value (see [`Body::store`]).
+    places: HashMap<Expr, Vec<TokenStream>>,
     pub tokens: TokenStream,
 }
 
 impl<'a> Body<'a> {
     /// The `let`s for everything `roots` need: the inputs read from `sources`, each guard's
-    /// values and its check, then the rest.
+    /// values and its check, then the rest; each of `stores` written to its place right after
+    /// its value (in a long function, a value held to the end takes a register or a spill).
     pub fn new(
         graph: &'a Graph,
         sources: &HashMap<Expr, TokenStream>,
-        roots: &[Expr],
+        (roots, stores): (&[Expr], &[(Expr, TokenStream)]),
         names: &'a HashMap<Expr, Ident>,
         guards: &[Guard],
         pairing: &'a Pairing,
@@ -67,13 +70,18 @@ impl<'a> Body<'a> {
             idents: HashMap::new(),
             pair_idents: HashMap::new(),
             splats: HashMap::new(),
+            places: HashMap::new(),
             tokens: TokenStream::new(),
         };
+        for (e, place) in stores {
+            body.places.entry(*e).or_default().push(place.clone());
+        }
         for &e in &needed {
             if let (true, Node::Symbol(s)) = (graph.is_input(e), graph.node(e)) {
                 let ident = format_ident!("{}", graph.symbol_name(s));
                 let source = &sources[&e];
                 body.tokens.extend(quote!(let #ident = #source;));
+                body.store(e, quote!(#ident));
                 body.idents.insert(e, ident);
             }
         }
@@ -89,7 +97,21 @@ impl<'a> Body<'a> {
         for e in needed {
             body.ensure(e);
         }
+        // Constants, and nodes read out of a pair no consumer picked.
+        for (e, _) in stores {
+            if body.places.contains_key(e) {
+                let value = body.scalar(*e);
+                body.store(*e, value);
+            }
+        }
         body
+    }
+
+    /// Writes `value`, the value of `e`, to `e`'s places, once.
+    fn store(&mut self, e: Expr, value: TokenStream) {
+        for place in self.places.remove(&e).unwrap_or_default() {
+            self.tokens.extend(quote!(#place = #value;));
+        }
     }
 
     /// The `let`s for what `roots` need beyond what is emitted already, reading the new inputs
@@ -148,6 +170,7 @@ impl<'a> Body<'a> {
                 }
             }
         }
+        self.store(e, quote!(#ident));
         self.idents.insert(e, ident.clone());
         quote!(#ident)
     }
@@ -159,6 +182,8 @@ impl<'a> Body<'a> {
         let (sin, cos) = (sin.expect("sin is in the graph"), cos.expect("cos is in the graph"));
         let (si, ci) = (format_ident!("sin_{}", sin.index()), format_ident!("cos_{}", cos.index()));
         self.tokens.extend(quote!(let (#si, #ci) = sin_cos(#operand);));
+        self.store(sin, quote!(#si));
+        self.store(cos, quote!(#ci));
         self.idents.insert(sin, si);
         self.idents.insert(cos, ci);
         let ident = &self.idents[&e];
@@ -197,6 +222,8 @@ impl<'a> Body<'a> {
         // either way.
         let value = written(self.graph.node(a), &operands);
         self.tokens.extend(quote!(let #ident = #value;));
+        self.store(a, quote!(#ident.low()));
+        self.store(b, quote!(#ident.high()));
         self.pair_idents.insert(id, ident.clone());
         ident
     }

@@ -56,10 +56,13 @@ fn input_sources<'a>(
 }
 
 /// One emitted function: what it reads and the roots it returns.
+#[derive(Default)]
 struct FunctionSpec {
     signature: TokenStream,
     doc: &'static str,
     roots: Vec<Expr>,
+    /// Roots written to a place (`out.motion[3][7]`) as soon as they are computed.
+    stores: Vec<(Expr, TokenStream)>,
 }
 
 struct Emitter<'a> {
@@ -129,13 +132,18 @@ impl Emitter<'_> {
             })
             .collect();
         let (inputs, output) = (&signature.inputs, &signature.output);
+        // The check reads the inputs, not an output's place (`out: &mut _`).
+        let is_place = |input: &syn::FnArg| matches!(input, syn::FnArg::Typed(t) if matches!(&*t.ty, syn::Type::Reference(r) if r.mutability.is_some()));
+        let checked: Vec<&syn::FnArg> = inputs.iter().filter(|input| !is_place(input)).collect();
+        let checked_arguments: Vec<&syn::Pat> =
+            arguments.iter().zip(inputs).filter(|(_, input)| !is_place(input)).map(|(&pattern, _)| pattern).collect();
         let (baseline_signature, avx_signature, sse2_signature, unchecked_signature) = (
             quote!(fn #baseline(#inputs) #output),
             quote!(fn #avx(#inputs) #output),
             quote!(fn #sse2(#inputs) #output),
             quote!(fn #unchecked(#inputs) #output),
         );
-        let check = guards::finiteness_check_naming(&reads, quote!(#non_finite(#(#arguments),*)));
+        let check = guards::finiteness_check_naming(&reads, quote!(#non_finite(#(#checked_arguments),*)));
         let doc = spec.doc;
         // The dispatcher inlines into its callers, which then call a build directly; each
         // build holds the one copy of the body compiled for it. The check's search for the
@@ -150,7 +158,7 @@ impl Emitter<'_> {
 
             #[cold]
             #[inline(never)]
-            fn #non_finite(#inputs) -> Option<&'static str> {
+            fn #non_finite(#(#checked),*) -> Option<&'static str> {
                 #first_non_finite
             }
 
@@ -198,7 +206,8 @@ impl Emitter<'_> {
         spec: &FunctionSpec,
         tail: impl FnOnce(&mut Body) -> TokenStream,
     ) -> TokenStream {
-        let mut body = Body::new(self.graph, &self.sources, &spec.roots, &self.names, &self.guards, self.pairing);
+        let mut body =
+            Body::new(self.graph, &self.sources, (&spec.roots, &spec.stores), &self.names, &self.guards, self.pairing);
         let tail = tail(&mut body);
         let lets = &body.tokens;
         quote! {
@@ -280,6 +289,7 @@ pub fn emit(
             signature: quote!(fn slider_positions(q: &[f64; 6]) -> Result<[f64; 6], PoseError>),
             doc: " Slider positions s (m) at pose q.",
             roots: s.clone(),
+            ..Default::default()
         },
         |body| {
             let s = body.array(&s);
@@ -291,6 +301,7 @@ pub fn emit(
             signature: quote!(fn jacobian(q: &[f64; 6]) -> Result<[[f64; 6]; 6], PoseError>),
             doc: " The Jacobian J = ∂s/∂q at pose q (ṡ = J·q̇).",
             roots: jacobian.clone(),
+            ..Default::default()
         },
         |body| {
             let j = jacobian_tokens(body);
@@ -303,6 +314,7 @@ pub fn emit(
             signature: quote!(fn slider_motion(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6]) -> Result<SliderMotion, PoseError>),
             doc: " Slider positions, velocities and accelerations.",
             roots: motion_roots.clone(),
+            ..Default::default()
         },
         |body| {
             let (a, b, c) = (body.array(&s), body.array(&s_dot), body.array(&s_ddot));
@@ -316,7 +328,12 @@ pub fn emit(
     // common one, its result taken apart by `?`, compiles `evaluate`'s guards less well.
     let evaluate_then = |name: &str, output: TokenStream, doc: &'static str, solve: TokenStream| {
         emitter.dispatched_function(
-            &FunctionSpec { signature: rigid_signature(name, output), doc, roots: all_roots.clone() },
+            &FunctionSpec {
+                signature: rigid_signature(name, output),
+                doc,
+                roots: all_roots.clone(),
+                ..Default::default()
+            },
             |body| {
                 let (a, b, c) = (body.array(&s), body.array(&s_dot), body.array(&s_ddot));
                 let j = jacobian_tokens(body);
@@ -349,37 +366,51 @@ pub fn emit(
         .chain(derivatives.roots())
         .chain(s.iter().chain(&s_dot).chain(&s_ddot).copied())
         .collect();
+    // Each derivative is written to `out` where it is computed, not held to the end.
+    let index = Literal::usize_unsuffixed;
+    let mut stores = Vec::new();
+    for (u, column) in (0..24).map(|u| (u, derivatives.motion.map(|row| row[u]))) {
+        let u = index(u);
+        stores.extend(column.into_iter().enumerate().map(|(r, e)| {
+            let r = index(r);
+            (e, quote!(out.motion[#u][#r]))
+        }));
+    }
+    for (k, matrix) in derivatives.jacobian.iter().enumerate() {
+        for (i, row) in matrix.iter().enumerate() {
+            let (k, i) = (index(k), index(i));
+            stores.extend(row.iter().enumerate().map(|(j, &e)| {
+                let j = index(j);
+                (e, quote!(out.jacobian_derivatives[#k][#i][#j]))
+            }));
+        }
+    }
+    for (i, row) in derivatives.generalized_force.iter().enumerate() {
+        let i = index(i);
+        stores.extend(row.iter().enumerate().map(|(u, &e)| {
+            let u = index(u);
+            (e, quote!(out.generalized_force_derivatives[#i][#u]))
+        }));
+    }
     let derivatives_fn = emitter.dispatched_function(
         &FunctionSpec {
-            signature: rigid_signature("evaluate_derivatives", quote!(Result<Derivatives, PoseError>)),
-            doc: " `evaluate`'s results with their derivatives with respect to the 24 inputs (pose, rate, acceleration, load), by forward mode on the equations' DAG; the forces' through the solve (see `Derivatives`).",
+            signature: quote!(fn evaluate_derivatives(
+                q: &[f64; 6],
+                q_dot: &[f64; 6],
+                q_ddot: &[f64; 6],
+                load: &[f64; 6],
+                platform: &[f64; 10],
+                out: &mut Derivatives,
+            ) -> Result<(), PoseError>),
+            doc: " `evaluate`'s results with their derivatives with respect to the 24 inputs (pose, rate, acceleration, load), by forward mode on the equations' DAG, into `out`; the forces' through the solve (see `Derivatives`). On Err, `out` holds some of them.",
             roots: derivative_roots,
+            stores,
         },
         |body| {
             let (a, b, c) = (body.array(&s), body.array(&s_dot), body.array(&s_ddot));
             let j = jacobian_tokens(body);
             let q = body.array(&eq.generalized_force);
-            // By input: a directional derivative reads one input's column as a slice.
-            let motion: Vec<TokenStream> =
-                (0..24).map(|u| body.array(&derivatives.motion.map(|row| row[u]))).collect();
-            let dj: Vec<TokenStream> = derivatives
-                .jacobian
-                .iter()
-                .map(|m| {
-                    let rows = m.iter().map(|row| body.array(row));
-                    quote!([#(#rows),*])
-                })
-                .collect();
-            let dq: Vec<TokenStream> = derivatives.generalized_force.iter().map(|row| body.array(row)).collect();
-            quote! {
-                Derivatives::new(
-                    (SliderMotion { s: #a, s_dot: #b, s_ddot: #c }, #j, #q),
-                    [#(#motion),*],
-                    [#(#dj),*],
-                    [#(#dq),*],
-                    PoseError::SingularJacobian,
-                )
-            }
+            quote!(out.solve((SliderMotion { s: #a, s_dot: #b, s_ddot: #c }, #j, #q), PoseError::SingularJacobian))
         },
     );
 

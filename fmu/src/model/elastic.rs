@@ -643,9 +643,16 @@ impl ElasticModel {
             let elastic = psu6_equations::elastic_derivatives(&q, &q_dot, &sliders, &load, &platform, &spring)
                 .map_err(model_error)?;
             // The sliders' motion as the rigid inverse kinematics of the commanded motion.
-            let rigid =
-                psu6_equations::evaluate_derivatives(&command.q, &command.q_dot, &command.q_ddot, &load, &platform)
-                    .map_err(|e| format!("the commanded pose: {}", describe(&e)))?;
+            let mut rigid = psu6_equations::Derivatives::ZERO;
+            psu6_equations::evaluate_derivatives(
+                &command.q,
+                &command.q_dot,
+                &command.q_ddot,
+                &load,
+                &platform,
+                &mut rigid,
+            )
+            .map_err(|e| format!("the commanded pose: {}", describe(&e)))?;
             let lead = self.time() - self.inputs_time;
             let stiffness = spring[0];
             self.derivatives.fill(&elastic, &rigid, stiffness, lead);

@@ -33,6 +33,7 @@ pub struct RigidModel {
     /// ∂(25 Real outputs)/∂(24 inputs) at the last valid evaluation, once asked for.
     derivatives: OutputDerivatives,
     derivatives_known: bool,
+    buffer: DerivativesBuffer,
     rows_of: RowsOf,
     /// Inputs or parameters changed since the last evaluation.
     dirty: bool,
@@ -57,6 +58,7 @@ impl Default for RigidModel {
             inverse: InverseWithTheSolve::default(),
             derivatives: OutputDerivatives([[0.0; 25]; 24]),
             derivatives_known: false,
+            buffer: DerivativesBuffer(psu6_equations::Derivatives::ZERO),
             rows_of: RowsOf::default(),
             dirty: true,
             inputs_time: 0.0,
@@ -89,6 +91,30 @@ struct Arguments<'a> {
     q_ddot: &'a [f64; 6],
     load: &'a [f64; 6],
     platform: &'a [f64; 10],
+}
+
+impl Arguments<'_> {
+    /// From the model's `values`, its inputs set at `inputs_time` (a function of the two fields,
+    /// so that the model's other fields stay free to borrow).
+    #[inline(always)]
+    fn of(values: &[f64; rigid::SIGNALS], inputs_time: f64) -> Arguments<'_> {
+        let group = |key| -> &[f64; 6] { values[TABLE.range(key)].first_chunk().expect("six members") };
+        let (q, q_dot, q_ddot) = (group(Key::Pose), group(Key::PoseRate), group(Key::PoseAcceleration));
+        let (q, q_dot) = extrapolated(q, q_dot, q_ddot, values[rigid::TIME] - inputs_time);
+        let platform = values[TABLE.range(Key::Platform)].first_chunk().expect("ten members");
+        Arguments { q, q_dot, q_ddot, load: group(Key::Load), platform }
+    }
+}
+
+/// Where `evaluate_derivatives` writes (8 kB, kept, so that no Jacobian zeroes a buffer first).
+/// A buffer: two models that differ in it alone are equal, and it is not serialized.
+#[derive(Clone, Copy, Debug)]
+struct DerivativesBuffer(psu6_equations::Derivatives);
+
+impl PartialEq for DerivativesBuffer {
+    fn eq(&self, _: &DerivativesBuffer) -> bool {
+        true
+    }
 }
 
 /// ∂y/∂u of the 25 Real outputs y (slider positions, velocities, accelerations, forces, the
@@ -349,11 +375,7 @@ impl RigidModel {
     /// copied: this is the step's hot path).
     #[inline(always)]
     fn arguments(&self) -> Arguments<'_> {
-        let group = |key| -> &[f64; 6] { self.values[TABLE.range(key)].first_chunk().expect("six members") };
-        let (q, q_dot, q_ddot) = (group(Key::Pose), group(Key::PoseRate), group(Key::PoseAcceleration));
-        let (q, q_dot) = extrapolated(q, q_dot, q_ddot, self.time() - self.inputs_time);
-        let platform = self.values[TABLE.range(Key::Platform)].first_chunk().expect("ten members");
-        Arguments { q, q_dot, q_ddot, load: group(Key::Load), platform }
+        Arguments::of(&self.values, self.inputs_time)
     }
 
     /// ∂(output `unknowns`)/∂(input `knowns`) times `seed` (one per known), into `sensitivity`
@@ -409,13 +431,12 @@ impl RigidModel {
             return Err("the inputs have no valid solution, so there are no derivatives".into());
         }
         if !self.derivatives_known {
-            let a = self.arguments();
-            let result = psu6_equations::evaluate_derivatives(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform);
-            let d = match &result {
-                Ok(d) => d,
-                Err(e) => return Err(describe(e)),
-            };
-            self.keep_derivatives(d);
+            let a = Arguments::of(&self.values, self.inputs_time);
+            let out = &mut self.buffer.0;
+            if let Err(e) = psu6_equations::evaluate_derivatives(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform, out) {
+                return Err(describe(&e));
+            }
+            self.keep_derivatives();
         }
         Ok(())
     }
@@ -428,25 +449,29 @@ impl RigidModel {
         if check_inputs(&TABLE, &self.values).is_err() {
             return false;
         }
-        let a = self.arguments();
-        // Borrowed where it is: moving these 7 kB out of the Result is a memcpy.
-        let result = psu6_equations::evaluate_derivatives_unchecked(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform);
-        let Ok(d) = &result else { return false };
+        let a = Arguments::of(&self.values, self.inputs_time);
+        let out = &mut self.buffer.0;
+        if psu6_equations::evaluate_derivatives_unchecked(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform, out).is_err() {
+            return false;
+        }
         // Without the inverse: its copy would cost every Jacobian, and the derivatives give κ.
-        match self.accept(&d.solution, None) {
+        let solution = self.buffer.0.solution;
+        match self.accept(&solution, None) {
             Ok(stroke) => *notice = stroke,
             Err(_) => return false,
         }
         self.dirty = false;
-        self.keep_derivatives(d);
+        self.keep_derivatives();
         true
     }
 
-    /// The derivatives' table from `d`, and `jacobian_condition` from their certified one if a
-    /// read has not computed it yet: the same bits, without computing it again.
+    /// The derivatives' table from the buffer `evaluate_derivatives` wrote, and
+    /// `jacobian_condition` from their certified one if a read has not computed it yet: the same
+    /// bits, without computing it again.
     #[inline(always)]
-    fn keep_derivatives(&mut self, d: &psu6_equations::Derivatives) {
-        let certified = self.derivatives.fill(d, self.time() - self.inputs_time);
+    fn keep_derivatives(&mut self) {
+        let lead = self.time() - self.inputs_time;
+        let certified = self.derivatives.fill(&self.buffer.0, lead);
         self.derivatives_known = true;
         if let (false, Some(condition)) = (self.condition_known, certified) {
             self.values[rigid::JACOBIAN_CONDITION] = condition;
