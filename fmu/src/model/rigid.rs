@@ -156,17 +156,13 @@ impl OutputDerivatives {
 
 /// ∂κ/∂q_k = κ·((J·v₁)ᵀ·∂J·v₁/σ₁² − (J·v₆)ᵀ·∂J·v₆/σ₆²), v the unit right singular vectors of
 /// the largest and smallest singular values (where they are simple).
+/// Inlined into `compute_derivatives`'s AVX build, the SVD out of line.
+#[inline(always)]
 fn condition_gradient(d: &psu6_equations::Derivatives) -> (Option<f64>, [f64; 6]) {
     let (jacobian, derivatives) = (&d.solution.jacobian, &d.jacobian_derivatives);
     let vectors = condition::condition_number_with_vectors_from(jacobian, &d.jacobian_inverse_transposed);
     let certified = vectors.map(|(condition, ..)| condition);
-    let (condition, largest, smallest) = vectors.unwrap_or_else(|| {
-        let svd = nalgebra::SVD::new(Matrix6::from_fn(|i, j| jacobian[i][j]), false, true);
-        let v_t = svd.v_t.expect("asked for");
-        let (imax, imin) = (svd.singular_values.imax(), svd.singular_values.imin());
-        let row = |i: usize| std::array::from_fn(|k| v_t[(i, k)]);
-        (svd.singular_values[imax] / svd.singular_values[imin], row(imax), row(imin))
-    });
+    let (condition, largest, smallest) = vectors.unwrap_or_else(|| condition_with_vectors_by_svd(jacobian));
     let times =
         |m: &[[f64; 6]; 6], v: &[f64; 6]| -> [f64; 6] { std::array::from_fn(|r| (0..6).map(|c| m[r][c] * v[c]).sum()) };
     let dot = |a: &[f64; 6], b: &[f64; 6]| -> f64 { (0..6).map(|k| a[k] * b[k]).sum() };
@@ -193,6 +189,18 @@ fn condition_gradient(d: &psu6_equations::Derivatives) -> (Option<f64>, [f64; 6]
         *g = (sums[0] + sums[1]) + (sums[2] + sums[3]);
     }
     (certified, gradient)
+}
+
+/// κ and the unit right singular vectors of σ_max and σ_min by nalgebra's SVD, where the
+/// kernel's certified method gives none (close or repeated singular values).
+#[cold]
+#[inline(never)]
+fn condition_with_vectors_by_svd(jacobian: &[[f64; 6]; 6]) -> (f64, [f64; 6], [f64; 6]) {
+    let svd = nalgebra::SVD::new(Matrix6::from_fn(|i, j| jacobian[i][j]), false, true);
+    let v_t = svd.v_t.expect("asked for");
+    let (imax, imin) = (svd.singular_values.imax(), svd.singular_values.imin());
+    let row = |i: usize| std::array::from_fn(|k| v_t[(i, k)]);
+    (svd.singular_values[imax] / svd.singular_values[imin], row(imax), row(imin))
 }
 
 // The slider outputs are adjacent in the table, in the rows' order.
