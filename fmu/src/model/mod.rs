@@ -698,8 +698,13 @@ fn unknown_reference<const N: usize>(
     names: &Table,
     what: &str,
 ) -> Result<(), String> {
-    // Without a branch per reference: the usual call names only valid ones.
-    if refs.iter().fold(true, |valid, &vr| valid & (places.of(vr) != NONE)) {
+    // Without a branch per reference: the usual call names only valid ones. One reference
+    // (a Jacobian's known, a column a call) without the loop's setup.
+    let valid = match refs {
+        [vr] => places.of(*vr) != NONE,
+        _ => refs.iter().fold(true, |valid, &vr| valid & (places.of(vr) != NONE)),
+    };
+    if valid {
         return Ok(());
     }
     Err(name_unknown_reference(places, refs, names, what))
