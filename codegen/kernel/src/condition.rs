@@ -525,16 +525,6 @@ mod tests {
         (m, right)
     }
 
-    /// Uniform numbers in [0, 1) by xorshift from a nonzero `seed`.
-    fn uniform_from(mut seed: u64) -> impl FnMut() -> f64 {
-        move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
-
     fn determinant(j: &Matrix) -> f64 {
         crate::solve_transposed(j, &[0.0; 6]).expect("regular").1
     }
@@ -545,7 +535,7 @@ mod tests {
         // and below the largest eigenvalue (located by bisection on the pivots' count), and at
         // half of it: "all below" exactly when the pivots count no eigenvalue above; a NaN
         // anywhere is never "all below".
-        let mut uniform = uniform_from(7);
+        let mut uniform = crate::uniform_from(7);
         for _ in 0..200 {
             let mut t = Tridiagonal::default();
             for i in 0..6 {
@@ -669,7 +659,7 @@ mod tests {
             return;
         }
         // Singular values over ten decades, some repeated, and matrices of random entries.
-        let mut uniform = uniform_from(0x2545_f491_4f6c_dd1d);
+        let mut uniform = crate::uniform_from(0x2545_f491_4f6c_dd1d);
         let bits = |result: Option<(f64, [f64; 6], [f64; 6])>| {
             result.map(|(c, top, bottom)| (c.to_bits(), top.map(f64::to_bits), bottom.map(f64::to_bits)))
         };

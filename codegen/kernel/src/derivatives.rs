@@ -222,13 +222,8 @@ mod tests {
     #[test]
     #[allow(clippy::needless_range_loop)] // a symmetric fill by index
     fn the_force_rows_have_the_bits_of_a_solve_per_column_in_both_builds() {
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        let mut uniform = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut unit = crate::uniform_from(0x5851_f42d_4c95_7f2d);
+        let mut uniform = move || unit() * 2.0 - 1.0;
         for _ in 0..500 {
             let inverse: [[f64; 6]; 6] = core::array::from_fn(|_| core::array::from_fn(|_| uniform()));
             let forces: [f64; 6] = core::array::from_fn(|_| 1e4 * uniform());

@@ -175,3 +175,14 @@ pub struct ElasticSolution {
     /// The mass matrix in q, upper triangle (`[j][k]`, j ≤ k) and mirrored.
     pub mass_matrix: [[f64; 6]; 6],
 }
+
+/// Uniform numbers in [0, 1) by xorshift from a nonzero `seed`, for the tests (no dependency).
+#[cfg(test)]
+fn uniform_from(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+}

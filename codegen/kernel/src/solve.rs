@@ -254,13 +254,8 @@ mod tests {
 
     #[test]
     fn the_joint_elimination_gives_the_bits_of_the_solve_and_of_the_inverse() {
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut uniform = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut unit = crate::uniform_from(0x9e37_79b9_7f4a_7c15);
+        let mut uniform = move || unit() * 2.0 - 1.0;
         let (mut regular, mut overflowing) = (0, 0);
         for k in 0..3_000 {
             let mut j: [[f64; 6]; 6] = core::array::from_fn(|_| core::array::from_fn(|_| uniform()));

@@ -67,13 +67,7 @@ mod tests {
     #[test]
     fn within_one_ulp_of_the_standard_library_and_its_own_beyond_pi_over_4() {
         // A fixed sequence over [−π/4, π/4], denser near zero (xorshift: no dependency).
-        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::uniform_from(0x9E37_79B9_7F4A_7C15);
         let (mut worst, mut differ) = (0.0f64, 0);
         let count = 200_000;
         for k in 0..count {
