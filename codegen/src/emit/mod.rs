@@ -133,7 +133,6 @@ impl Emitter<'_> {
             .collect();
         let (inputs, output) = (&signature.inputs, &signature.output);
         // The check reads the inputs, not an output's place (`out: &mut _`).
-        let is_place = |input: &syn::FnArg| matches!(input, syn::FnArg::Typed(t) if matches!(&*t.ty, syn::Type::Reference(r) if r.mutability.is_some()));
         let checked: Vec<&syn::FnArg> = inputs.iter().filter(|input| !is_place(input)).collect();
         let checked_arguments: Vec<&syn::Pat> =
             arguments.iter().zip(inputs).filter(|(_, input)| !is_place(input)).map(|(&pattern, _)| pattern).collect();
@@ -218,6 +217,12 @@ impl Emitter<'_> {
             }
         }
     }
+}
+
+/// Whether a generated function's argument is a place it writes (`out: &mut _`), not an input.
+fn is_place(input: &syn::FnArg) -> bool {
+    let mutable_reference = |ty: &syn::Type| matches!(ty, syn::Type::Reference(r) if r.mutability.is_some());
+    matches!(input, syn::FnArg::Typed(typed) if mutable_reference(&typed.ty))
 }
 
 /// `fn name(...) -> output` with the arguments of the rigid model's full evaluation.
@@ -367,30 +372,27 @@ pub fn emit(
         .chain(s.iter().chain(&s_dot).chain(&s_ddot).copied())
         .collect();
     // Each derivative is written to `out` where it is computed, not held to the end.
-    let index = Literal::usize_unsuffixed;
+    let at = |indices: [usize; 2]| indices.map(Literal::usize_unsuffixed);
     let mut stores = Vec::new();
-    for (u, column) in (0..24).map(|u| (u, derivatives.motion.map(|row| row[u]))) {
-        let u = index(u);
-        stores.extend(column.into_iter().enumerate().map(|(r, e)| {
-            let r = index(r);
-            (e, quote!(out.motion[#u][#r]))
-        }));
+    for u in 0..24 {
+        for r in 0..18 {
+            let [u_, r_] = at([u, r]);
+            stores.push((derivatives.motion[r][u], quote!(out.motion[#u_][#r_])));
+        }
     }
     for (k, matrix) in derivatives.jacobian.iter().enumerate() {
         for (i, row) in matrix.iter().enumerate() {
-            let (k, i) = (index(k), index(i));
-            stores.extend(row.iter().enumerate().map(|(j, &e)| {
-                let j = index(j);
-                (e, quote!(out.jacobian_derivatives[#k][#i][#j]))
-            }));
+            for (j, &e) in row.iter().enumerate() {
+                let ([k, i], [j, _]) = (at([k, i]), at([j, 0]));
+                stores.push((e, quote!(out.jacobian_derivatives[#k][#i][#j])));
+            }
         }
     }
     for (i, row) in derivatives.generalized_force.iter().enumerate() {
-        let i = index(i);
-        stores.extend(row.iter().enumerate().map(|(u, &e)| {
-            let u = index(u);
-            (e, quote!(out.generalized_force_derivatives[#i][#u]))
-        }));
+        for (u, &e) in row.iter().enumerate() {
+            let [i, u] = at([i, u]);
+            stores.push((e, quote!(out.generalized_force_derivatives[#i][#u])));
+        }
     }
     let derivatives_fn = emitter.dispatched_function(
         &FunctionSpec {
