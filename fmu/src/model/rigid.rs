@@ -463,6 +463,7 @@ impl RigidModel {
             return false;
         }
         // Without the inverse: its copy would cost every Jacobian, and the derivatives give κ.
+        // The solution copied out of the buffer (400 bytes), since `accept` takes the model.
         let solution = self.buffer.0.solution;
         match self.accept(&solution, None) {
             Ok(stroke) => *notice = stroke,
