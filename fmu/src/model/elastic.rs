@@ -44,7 +44,7 @@ pub struct ElasticModel {
     /// ∂(unknowns)/∂(states, inputs) at the last valid evaluation, once asked for.
     derivatives: ElasticOutputDerivatives,
     derivatives_known: bool,
-    rows_of: super::RowsOf,
+    rows_of: super::Cache<super::RowsOf>,
     /// The evaluation the integrator's last stage made at the end of the last co-simulation
     /// step, which is the outputs' evaluation there: `update` takes it unless something it was
     /// made from has changed since (every change goes through `changed`, which drops it).
@@ -76,7 +76,7 @@ impl Default for ElasticModel {
             step_size: 0.0,
             derivatives: ElasticOutputDerivatives([[0.0; ROWS_USED]; COLUMNS]),
             derivatives_known: false,
-            rows_of: super::RowsOf::default(),
+            rows_of: super::Cache::default(),
             last_stage: None,
         }
     }

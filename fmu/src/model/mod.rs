@@ -575,6 +575,30 @@ fn contract<const ROWS: usize, const N: usize>(
     }
 }
 
+/// A model's cache (what it keeps to save work, not state): two models that differ in their
+/// caches alone are equal. Read through it as the value it holds.
+#[derive(Clone, Copy, Debug, Default)]
+struct Cache<T>(T);
+
+impl<T> PartialEq for Cache<T> {
+    fn eq(&self, _: &Cache<T>) -> bool {
+        true
+    }
+}
+
+impl<T> std::ops::Deref for Cache<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}
+
+impl<T> std::ops::DerefMut for Cache<T> {
+    fn deref_mut(&mut self) -> &mut T {
+        &mut self.0
+    }
+}
+
 /// The unknowns' rows in a derivative table, with the last list asked for remembered: an
 /// importer builds a Jacobian one known at a time with the same unknowns, and comparing the
 /// list costs less than looking up and checking each reference again.
@@ -594,13 +618,6 @@ const ROWS_REMEMBERED: usize = 64;
 impl Default for RowsOf {
     fn default() -> Self {
         RowsOf { refs: [0; ROWS_REMEMBERED], rows: [NONE; ROWS_REMEMBERED], len: 0, consecutive: false }
-    }
-}
-
-/// A cache: two models that differ in it alone are equal.
-impl PartialEq for RowsOf {
-    fn eq(&self, _: &RowsOf) -> bool {
-        true
     }
 }
 

@@ -4,7 +4,8 @@
 
 use super::{
     avx_dispatched_method, boolean, check_inputs, check_platform, describe, extrapolated, read_flags, read_numbers,
-    real_signal, state_body, state_header, track_stroke, AccessError, OutsideStroke, Places, RowsOf, Settable, NONE,
+    real_signal, state_body, state_header, track_stroke, AccessError, Cache, OutsideStroke, Places, RowsOf, Settable,
+    NONE,
 };
 use nalgebra::Matrix6;
 use psu6_equations::kernel::condition;
@@ -29,12 +30,13 @@ pub struct RigidModel {
     /// number yet (it is computed when read, or when the cheap bound cannot clear the pose).
     jacobian: [[f64; 6]; 6],
     condition_known: bool,
-    inverse: InverseWithTheSolve,
+    inverse: Cache<InverseWithTheSolve>,
     /// ∂(25 Real outputs)/∂(24 inputs) at the last valid evaluation, once asked for.
     derivatives: OutputDerivatives,
     derivatives_known: bool,
-    buffer: DerivativesBuffer,
-    rows_of: RowsOf,
+    /// Where `evaluate_derivatives` writes (8 kB, kept, so that no Jacobian zeroes a buffer first).
+    buffer: Cache<psu6_equations::Derivatives>,
+    rows_of: Cache<RowsOf>,
     /// Inputs or parameters changed since the last evaluation.
     dirty: bool,
     /// When the inputs were last set: the outputs are those of the commanded motion
@@ -55,11 +57,11 @@ impl Default for RigidModel {
             // Before a valid evaluation the output reads 0, like the others.
             jacobian: [[0.0; 6]; 6],
             condition_known: true,
-            inverse: InverseWithTheSolve::default(),
+            inverse: Cache::default(),
             derivatives: OutputDerivatives([[0.0; 25]; 24]),
             derivatives_known: false,
-            buffer: DerivativesBuffer(psu6_equations::Derivatives::ZERO),
-            rows_of: RowsOf::default(),
+            buffer: Cache(psu6_equations::Derivatives::ZERO),
+            rows_of: Cache::default(),
             dirty: true,
             inputs_time: 0.0,
         }
@@ -68,20 +70,13 @@ impl Default for RigidModel {
 
 /// J⁻ᵀ formed with the force solve, for the condition number. An importer that read κ after
 /// one evaluation will likely read it after the next, and the solve's own elimination gives the
-/// inverse for a fraction of a separate one (the same bits). A cache: two models that differ in
-/// it alone are equal.
+/// inverse for a fraction of a separate one (the same bits).
 #[derive(Clone, Copy, Debug, Default)]
 struct InverseWithTheSolve {
     /// κ was read since `update` last evaluated: its next evaluation forms J⁻ᵀ with the solve.
     wanted: bool,
     /// J⁻ᵀ of the last valid evaluation, where it formed it (and it did not overflow).
     of_the_jacobian: Option<[[f64; 6]; 6]>,
-}
-
-impl PartialEq for InverseWithTheSolve {
-    fn eq(&self, _: &InverseWithTheSolve) -> bool {
-        true
-    }
 }
 
 /// The generated functions' arguments at the model's time.
@@ -103,17 +98,6 @@ impl Arguments<'_> {
         let (q, q_dot) = extrapolated(q, q_dot, q_ddot, values[rigid::TIME] - inputs_time);
         let platform = values[TABLE.range(Key::Platform)].first_chunk().expect("ten members");
         Arguments { q, q_dot, q_ddot, load: group(Key::Load), platform }
-    }
-}
-
-/// Where `evaluate_derivatives` writes (8 kB, kept, so that no Jacobian zeroes a buffer first).
-/// A buffer: two models that differ in it alone are equal, and it is not serialized.
-#[derive(Clone, Copy, Debug)]
-struct DerivativesBuffer(psu6_equations::Derivatives);
-
-impl PartialEq for DerivativesBuffer {
-    fn eq(&self, _: &DerivativesBuffer) -> bool {
-        true
     }
 }
 
@@ -440,7 +424,7 @@ impl RigidModel {
         }
         if !self.derivatives_known {
             let a = Arguments::of(&self.values, self.inputs_time);
-            let out = &mut self.buffer.0;
+            let out = &mut *self.buffer;
             if let Err(e) = psu6_equations::evaluate_derivatives(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform, out) {
                 return Err(describe(&e));
             }
@@ -458,13 +442,13 @@ impl RigidModel {
             return false;
         }
         let a = Arguments::of(&self.values, self.inputs_time);
-        let out = &mut self.buffer.0;
+        let out = &mut *self.buffer;
         if psu6_equations::evaluate_derivatives_unchecked(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform, out).is_err() {
             return false;
         }
         // Without the inverse: its copy would cost every Jacobian, and the derivatives give κ.
         // The solution copied out of the buffer (400 bytes), since `accept` takes the model.
-        let solution = self.buffer.0.solution;
+        let solution = self.buffer.solution;
         match self.accept(&solution, None) {
             Ok(stroke) => *notice = stroke,
             Err(_) => return false,
@@ -480,7 +464,7 @@ impl RigidModel {
     #[inline(always)]
     fn keep_derivatives(&mut self) {
         let lead = self.time() - self.inputs_time;
-        let certified = self.derivatives.fill(&self.buffer.0, lead);
+        let certified = self.derivatives.fill(&self.buffer, lead);
         self.derivatives_known = true;
         if let (false, Some(condition)) = (self.condition_known, certified) {
             self.values[rigid::JACOBIAN_CONDITION] = condition;
