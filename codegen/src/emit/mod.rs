@@ -225,8 +225,9 @@ fn is_place(input: &syn::FnArg) -> bool {
     matches!(input, syn::FnArg::Typed(typed) if mutable_reference(&typed.ty))
 }
 
-/// `fn name(...) -> output` with the arguments of the rigid model's full evaluation.
-fn rigid_signature(name: &str, output: TokenStream) -> TokenStream {
+/// `fn name(...) -> output` with the arguments of the rigid model's full evaluation, then
+/// `places` (`out: &mut Derivatives,`) if any.
+fn rigid_signature(name: &str, places: TokenStream, output: TokenStream) -> TokenStream {
     let name = format_ident!("{name}");
     quote!(fn #name(
         q: &[f64; 6],
@@ -234,6 +235,7 @@ fn rigid_signature(name: &str, output: TokenStream) -> TokenStream {
         q_ddot: &[f64; 6],
         load: &[f64; 6],
         platform: &[f64; 10],
+        #places
     ) -> #output)
 }
 
@@ -334,7 +336,7 @@ pub fn emit(
     let evaluate_then = |name: &str, output: TokenStream, doc: &'static str, solve: TokenStream| {
         emitter.dispatched_function(
             &FunctionSpec {
-                signature: rigid_signature(name, output),
+                signature: rigid_signature(name, quote!(), output),
                 doc,
                 roots: all_roots.clone(),
                 ..Default::default()
@@ -372,38 +374,35 @@ pub fn emit(
         .chain(s.iter().chain(&s_dot).chain(&s_ddot).copied())
         .collect();
     // Each derivative is written to `out` where it is computed, not held to the end.
-    let at = |indices: [usize; 2]| indices.map(Literal::usize_unsuffixed);
+    let index = Literal::usize_unsuffixed;
     let mut stores = Vec::new();
     for u in 0..24 {
         for r in 0..18 {
-            let [u_, r_] = at([u, r]);
-            stores.push((derivatives.motion[r][u], quote!(out.motion[#u_][#r_])));
+            let (e, u, r) = (derivatives.motion[r][u], index(u), index(r));
+            stores.push((e, quote!(out.motion[#u][#r])));
         }
     }
     for (k, matrix) in derivatives.jacobian.iter().enumerate() {
         for (i, row) in matrix.iter().enumerate() {
             for (j, &e) in row.iter().enumerate() {
-                let ([k, i], [j, _]) = (at([k, i]), at([j, 0]));
+                let (k, i, j) = (index(k), index(i), index(j));
                 stores.push((e, quote!(out.jacobian_derivatives[#k][#i][#j])));
             }
         }
     }
     for (i, row) in derivatives.generalized_force.iter().enumerate() {
         for (u, &e) in row.iter().enumerate() {
-            let [i, u] = at([i, u]);
+            let (i, u) = (index(i), index(u));
             stores.push((e, quote!(out.generalized_force_derivatives[#i][#u])));
         }
     }
     let derivatives_fn = emitter.dispatched_function(
         &FunctionSpec {
-            signature: quote!(fn evaluate_derivatives(
-                q: &[f64; 6],
-                q_dot: &[f64; 6],
-                q_ddot: &[f64; 6],
-                load: &[f64; 6],
-                platform: &[f64; 10],
-                out: &mut Derivatives,
-            ) -> Result<(), PoseError>),
+            signature: rigid_signature(
+                "evaluate_derivatives",
+                quote!(out: &mut Derivatives,),
+                quote!(Result<(), PoseError>),
+            ),
             doc: " `evaluate`'s results with their derivatives with respect to the 24 inputs (pose, rate, acceleration, load), by forward mode on the equations' DAG, into `out`; the forces' through the solve (see `Derivatives`). On Err, `out` holds some of them.",
             roots: derivative_roots,
             stores,
