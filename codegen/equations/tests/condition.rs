@@ -8,6 +8,8 @@ use psu6_model::sample::{random_motion, SplitMix64};
 
 mod common;
 
+use common::bits;
+
 /// The worst relative difference from the SVD's σ_max/σ_min as a fraction of what is allowed:
 /// 1e-12, and beyond κ = 1000 (the SVD's own rounding is about ε·κ) 1e-15·κ; the largest κ met,
 /// the states without a certificate, and the smallest bound/κ.
@@ -55,10 +57,6 @@ type EvaluateWithInverse = fn(
     &[f64; 6],
     &[f64; 10],
 ) -> Result<psu6_equations::SolutionWithInverse, psu6_equations::PoseError>;
-
-fn bits(values: &[f64]) -> Vec<u64> {
-    values.iter().map(|v| v.to_bits()).collect()
-}
 
 /// The bits of every number of a solution.
 fn solution_bits(solution: &psu6_equations::Solution) -> Vec<u64> {

@@ -7,14 +7,10 @@ use psu6_model::Rig;
 
 mod common;
 
-use common::Evaluate;
+use common::{bits, Evaluate};
 
 psu6_equations::generated_module!(one_lane, "rig_one_lane.rs");
 psu6_equations::generated_module!(skew_one_lane, "skew_rig_one_lane.rs");
-
-fn bits(values: &[f64]) -> Vec<u64> {
-    values.iter().map(|v| v.to_bits()).collect()
-}
 
 /// What a test compares of one evaluation: the bits of every output, or the error's text.
 type Outcome = Result<Vec<u64>, String>;

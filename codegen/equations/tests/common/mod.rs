@@ -22,6 +22,11 @@ pub type SliderMotionOf = fn(&[f64; 6], &[f64; 6], &[f64; 6]) -> Result<psu6_equ
 /// The generated `elastic_acceleration`.
 pub type ElasticAcceleration = ElasticFunction<[f64; 6]>;
 
+/// Each value's bits, for comparisons that must be exact.
+pub fn bits(values: &[f64]) -> Vec<u64> {
+    values.iter().map(|v| v.to_bits()).collect()
+}
+
 /// A rig and its generated code.
 pub struct Generated {
     pub rig: Rig,
