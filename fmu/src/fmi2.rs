@@ -7,8 +7,8 @@ use std::ffi::{c_char, c_int, c_void};
 use std::ptr::null_mut;
 
 use crate::instance::{
-    c_string, call, call_for, do_step, free_instance, guard, instantiation_name, slice_argument, slice_argument_mut,
-    state::*, Instance, Interface, Logger, Status,
+    c_string, call, call_for, current_column, do_step, free_instance, guard, instantiation_name, slice_argument,
+    slice_argument_mut, state::*, Instance, Interface, Logger, Status,
 };
 
 type Component = *mut c_void;
@@ -397,15 +397,35 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     dv_known: *const f64,
     dv_unknown: *mut f64,
 ) -> Fmi2Status {
-    with(c, "fmi2GetDirectionalDerivative", MASK_DIRECTIONAL_DERIVATIVE, |instance| unsafe {
-        instance.derivative(
-            "fmi2GetDirectionalDerivative",
-            (slice_argument(unknowns, n_unknowns, "vUnknown_ref[]"), slice_argument(knowns, n_knowns, "vKnown_ref[]")),
-            slice_argument(dv_known, n_knowns, "dvKnown[]"),
-            slice_argument_mut(dv_unknown, n_unknowns, "dvUnknown[]"),
-            false,
-        )
-    })
+    let lists = ((unknowns, n_unknowns), (knowns, n_knowns));
+    let (seed, sensitivity) = ((dv_known, n_knowns), (dv_unknown, n_unknowns));
+    if let Some(status) = unsafe { current_column::<Logger2>(c, MASK_DIRECTIONAL_DERIVATIVE, lists, seed, sensitivity) }
+    {
+        return status;
+    }
+    // Out of line, so that the column above saves no registers for it.
+    #[inline(never)]
+    unsafe fn checked(
+        c: Component,
+        (unknowns, n_unknowns): (*const u32, usize),
+        (knowns, n_knowns): (*const u32, usize),
+        dv_known: *const f64,
+        dv_unknown: *mut f64,
+    ) -> Fmi2Status {
+        with(c, "fmi2GetDirectionalDerivative", MASK_DIRECTIONAL_DERIVATIVE, |instance| unsafe {
+            instance.derivative(
+                "fmi2GetDirectionalDerivative",
+                (
+                    slice_argument(unknowns, n_unknowns, "vUnknown_ref[]"),
+                    slice_argument(knowns, n_knowns, "vKnown_ref[]"),
+                ),
+                slice_argument(dv_known, n_knowns, "dvKnown[]"),
+                slice_argument_mut(dv_unknown, n_unknowns, "dvUnknown[]"),
+                false,
+            )
+        })
+    }
+    unsafe { checked(c, lists.0, lists.1, dv_known, dv_unknown) }
 }
 
 // ---- Model exchange ----

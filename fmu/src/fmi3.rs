@@ -9,8 +9,8 @@ use std::ffi::{c_char, c_int, c_void};
 use std::ptr::null_mut;
 
 use crate::instance::{
-    c_string, call, call_for, do_step, free_instance, guard, instantiation_name, slice_argument, slice_argument_mut,
-    state::*, Instance, Interface, Logger, Status,
+    c_string, call, call_for, current_column, do_step, free_instance, guard, instantiation_name, slice_argument,
+    slice_argument_mut, state::*, Instance, Interface, Logger, Status,
 };
 
 type Fmi3Instance = *mut c_void;
@@ -36,6 +36,32 @@ impl Logger for Logger3 {
 }
 
 type Instance3 = Instance<Logger3>;
+
+/// A co-simulation instance of `which`'s model whose log goes nowhere, for tests.
+#[cfg(test)]
+pub(crate) fn instantiate_quietly(which: crate::model::Which, name: &str) -> Fmi3Instance {
+    unsafe extern "C" fn quiet(_: *mut c_void, _: c_int, _: *const c_char, _: *const c_char) {}
+    let (name, token) = (std::ffi::CString::new(name).unwrap(), std::ffi::CString::new(which.token()).unwrap());
+    let (resources, environment, no_intermediate_update) = (std::ptr::null(), std::ptr::null_mut(), None);
+    let instance = unsafe {
+        fmi3InstantiateCoSimulation(
+            name.as_ptr(),
+            token.as_ptr(),
+            resources,
+            false,
+            false,
+            false,
+            false,
+            std::ptr::null(),
+            0,
+            environment,
+            Some(quiet),
+            no_intermediate_update,
+        )
+    };
+    assert!(!instance.is_null());
+    instance
+}
 
 const MASK_SET_DEBUG_LOGGING: u32 = ANY;
 const MASK_ENTER_INITIALIZATION_MODE: u32 = INSTANTIATED;
@@ -551,6 +577,14 @@ macro_rules! derivative {
             sensitivity: *mut f64,
             n_sensitivity: usize,
         ) -> Fmi3Status {
+            let lists = ((unknowns, n_unknowns), (knowns, n_knowns));
+            if !$adjoint {
+                if let Some(status) = unsafe {
+                    current_column::<Logger3>(instance, MASK_DERIVATIVES, lists, (seed, n_seed), (sensitivity, n_sensitivity))
+                } {
+                    return status;
+                }
+            }
             with(instance, stringify!($name), MASK_DERIVATIVES, |instance| unsafe {
                 instance.derivative(
                     stringify!($name),

@@ -240,6 +240,40 @@ pub unsafe fn call_for<L: Logger>(
     }
 }
 
+/// A directional derivative as importers build a Jacobian, a column a call: every output in
+/// order, one known, the derivatives current. Some(Ok) with `sensitivity` written where it is
+/// one; None for any other call, which the general path then checks (and names what is wrong
+/// in). Its checks of the lists and pointers cost more than the column itself.
+///
+/// Nothing here can panic, so it needs no guard.
+/// # Safety
+/// As [`call`]; each array NULL or of its length.
+#[inline(always)]
+pub unsafe fn current_column<L: Logger>(
+    instance: *mut c_void,
+    mask: u32,
+    (unknowns, knowns): ((*const u32, usize), (*const u32, usize)),
+    seed: (*const f64, usize),
+    sensitivity: (*mut f64, usize),
+) -> Option<std::ffi::c_int> {
+    let instance = unsafe { (instance as *mut Instance<L>).as_ref() }?;
+    if instance.state & mask == 0 || knowns.1 != 1 || seed.1 != 1 || sensitivity.1 != unknowns.1 {
+        return None;
+    }
+    if unknowns.0.is_null() || knowns.0.is_null() || seed.0.is_null() || sensitivity.0.is_null() {
+        return None;
+    }
+    // SAFETY: non-NULL, so of their lengths.
+    let column = instance
+        .model
+        .current_column(unsafe { std::slice::from_raw_parts(unknowns.0, unknowns.1) }, unsafe { *knowns.0 })?;
+    let seed = unsafe { *seed.0 };
+    let products: [f64; 25] = std::array::from_fn(|r| column[r] * seed);
+    // SAFETY: as long as the unknowns, which are 25.
+    unsafe { sensitivity.0.cast::<[f64; 25]>().write(products) };
+    Some(Status::Ok as std::ffi::c_int)
+}
+
 /// Value references passed in, or the name of the argument that was NULL.
 pub type References<'a> = Result<&'a [u32], &'static str>;
 

@@ -10,6 +10,8 @@ pub mod facts;
 mod fmi2;
 mod fmi3;
 mod instance;
+#[cfg(test)]
+mod jacobian_columns;
 pub mod model;
 #[cfg(test)]
 mod no_allocation;

@@ -4,8 +4,6 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::ffi::{c_char, c_int, c_void, CString};
-use std::ptr::null_mut;
 
 use psu6_model::signals::{Kind, Role};
 
@@ -37,7 +35,7 @@ fn allocations() -> usize {
 }
 
 /// Value references of `which`'s model by role and kind.
-fn refs(which: Which, role: Role, kind: Kind) -> Vec<u32> {
+pub(crate) fn refs(which: Which, role: Role, kind: Kind) -> Vec<u32> {
     let table = which.table();
     (0..table.len())
         .filter(|&i| table.locate(i).is_some_and(|(g, _)| g.role == role && g.kind == kind))
@@ -58,8 +56,6 @@ fn inputs(k: usize, out: &mut [f64]) {
         }
     }
 }
-
-unsafe extern "C" fn quiet3(_: *mut c_void, _: c_int, _: *const c_char, _: *const c_char) {}
 
 /// 199 FMI 2 co-simulation steps of `which`'s model: set every input, doStep, get every Real
 /// output (the elastic natural frequencies, computed when read, among them) and the Booleans,
@@ -111,24 +107,7 @@ fn elastic_fmi2_co_simulation_steps_do_not_allocate() {
 #[test]
 fn fmi3_co_simulation_steps_do_not_allocate() {
     use crate::fmi3::*;
-    let (name, token) = (CString::new("alloc").unwrap(), CString::new(Which::Rigid.token()).unwrap());
-    let c = unsafe {
-        fmi3InstantiateCoSimulation(
-            name.as_ptr(),
-            token.as_ptr(),
-            std::ptr::null(),
-            false,
-            false,
-            false,
-            false,
-            std::ptr::null(),
-            0,
-            null_mut(),
-            Some(quiet3),
-            None,
-        )
-    };
-    assert!(!c.is_null());
+    let c = instantiate_quietly(Which::Rigid, "alloc");
     assert_eq!(fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), 0);
     assert_eq!(fmi3ExitInitializationMode(c), 0);
     let (input_refs, output_refs, booleans) = (

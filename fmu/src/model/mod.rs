@@ -15,6 +15,8 @@ use psu6_model::PlatformInertia;
 
 pub use elastic::ElasticModel;
 pub use rigid::RigidModel;
+#[cfg(test)]
+pub(crate) use rigid::EVERY_OUTPUT;
 
 /// Why a signal cannot be read or written.
 #[derive(Clone, Debug, PartialEq)]
@@ -228,6 +230,16 @@ impl Model {
         notice: &mut Option<String>,
     ) -> Result<(), String> {
         either!(self, m => m.derivative(variables, values, adjoint, notice))
+    }
+
+    /// A current column of the rigid model's Jacobian of every output (see
+    /// [`RigidModel::current_column`]); None for the elastic model, which the general path serves.
+    #[inline(always)]
+    pub fn current_column(&self, unknowns: &[u32], known: u32) -> Option<&[f64; 25]> {
+        match self {
+            Model::Rigid(m) => m.current_column(unknowns, known),
+            Model::Elastic(_) => None,
+        }
     }
 
     /// Writes `values` to `refs`; Err names the first that cannot be set (those before it are).

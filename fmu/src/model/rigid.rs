@@ -220,6 +220,19 @@ const COLUMNS: Places<{ rigid::SIGNALS + 1 }> = Places::new({
     columns
 });
 
+/// The value references of [`ROWS`]' rows, in order: the unknowns of an importer's Jacobian.
+pub(crate) const EVERY_OUTPUT: [u32; 25] = {
+    let mut refs = [0; 25];
+    let mut vr = 0;
+    while vr < rigid::SIGNALS {
+        if ROWS.0[vr] != NONE {
+            refs[ROWS.0[vr] as usize] = vr as u32;
+        }
+        vr += 1;
+    }
+    refs
+};
+
 const REALS_BEFORE: [u16; rigid::SIGNALS + 1] = super::reals_before(&RigidModel::ACCESS);
 
 /// Why an output of `outputs` (in [`OUTPUTS`]' order) is not finite: a non-finite platform
@@ -398,10 +411,31 @@ impl RigidModel {
     /// the first find them known.
     #[inline]
     fn output_derivatives(&mut self, notice: &mut Option<String>) -> Result<&OutputDerivatives, String> {
-        if self.dirty || !self.reachable || !self.derivatives_known {
+        if !self.derivatives_current() {
             self.compute_derivatives(notice)?;
         }
         Ok(&self.derivatives)
+    }
+
+    /// Whether the table holds the derivatives of the current inputs and time.
+    #[inline(always)]
+    fn derivatives_current(&self) -> bool {
+        !self.dirty && self.reachable && self.derivatives_known
+    }
+
+    /// ∂(every Real output, in [`ROWS`]' order)/∂`known` if `unknowns` lists those outputs in
+    /// that order and the derivatives are current: a column of an importer's Jacobian, which
+    /// needs none of [`RigidModel::derivative`]'s checks of lists. None for anything else.
+    #[inline(always)]
+    pub fn current_column(&self, unknowns: &[u32], known: u32) -> Option<&[f64; 25]> {
+        let unknowns: &[u32; 25] = unknowns.try_into().ok()?;
+        // Without a branch per reference, and without a call to bcmp.
+        let differences = unknowns.iter().zip(&EVERY_OUTPUT).fold(0, |d, (a, b)| d | (a ^ b));
+        if differences != 0 || !self.derivatives_current() {
+            return None;
+        }
+        // NONE is past the last column.
+        self.derivatives.0.get(usize::from(COLUMNS.of(known)))
     }
 
     avx_dispatched_method! {
