@@ -158,19 +158,16 @@ fn condition_gradient(d: &psu6_equations::Derivatives) -> (Option<f64>, [f64; 6]
         (j_largest.map(|x| condition * x / largest_squared), j_smallest.map(|x| condition * x / smallest_squared));
     let weights: [[f64; 6]; 6] =
         std::array::from_fn(|r| std::array::from_fn(|c| on_largest[r] * largest[c] - on_smallest[r] * smallest[c]));
+    // ∂J_rc/∂q_k = ∂J_rk/∂q_c (J = ∂s/∂q): the gradient is Σ_rc W_rc·(row r of ∂J/∂q_c), a sum
+    // of 36 rows of six, side by side in k, with no sums across lanes.
     let mut gradient = [0.0; 6];
-    for (g, dj) in gradient.iter_mut().zip(derivatives) {
-        // Four sums side by side, which vectorize.
-        let sums = dj.as_flattened().chunks_exact(4).zip(weights.as_flattened().chunks_exact(4)).fold(
-            [0.0; 4],
-            |mut sums, (d, w)| {
-                for l in 0..4 {
-                    sums[l] += d[l] * w[l];
-                }
-                sums
-            },
-        );
-        *g = (sums[0] + sums[1]) + (sums[2] + sums[3]);
+    for (c, dj) in derivatives.iter().enumerate() {
+        for (r, row) in dj.iter().enumerate() {
+            let w = weights[r][c];
+            for (g, d) in gradient.iter_mut().zip(row) {
+                *g += w * d;
+            }
+        }
     }
     (certified, gradient)
 }
