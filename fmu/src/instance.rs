@@ -267,10 +267,8 @@ pub unsafe fn current_column<L: Logger>(
     let column = instance
         .model
         .current_column(unsafe { std::slice::from_raw_parts(unknowns.0, unknowns.1) }, unsafe { *knowns.0 })?;
-    let seed = unsafe { *seed.0 };
-    let products: [f64; 25] = std::array::from_fn(|r| column[r] * seed);
     // SAFETY: as long as the unknowns, which are 25.
-    unsafe { sensitivity.0.cast::<[f64; 25]>().write(products) };
+    column.scaled_into(unsafe { *seed.0 }, unsafe { &mut *sensitivity.0.cast::<[f64; 25]>() });
     Some(Status::Ok as std::ffi::c_int)
 }
 

@@ -235,7 +235,7 @@ impl Model {
     /// A current column of the rigid model's Jacobian of every output (see
     /// [`RigidModel::current_column`]); None for the elastic model, which the general path serves.
     #[inline(always)]
-    pub fn current_column(&self, unknowns: &[u32], known: u32) -> Option<&[f64; 25]> {
+    pub fn current_column(&self, unknowns: &[u32], known: u32) -> Option<rigid::Column<'_>> {
         match self {
             Model::Rigid(m) => m.current_column(unknowns, known),
             Model::Elastic(_) => None,
@@ -482,6 +482,19 @@ fn through_extrapolation<const ROWS: usize>(columns: &mut [[f64; ROWS]], lead: f
             rate[k][r] += lead * p;
             acceleration[k][r] += lead * (0.5 * lead * p + v);
         }
+    }
+}
+
+/// [`through_extrapolation`] of one output's derivatives by input (a table's row, not its
+/// columns), the same operations.
+fn row_through_extrapolation(row: &mut [f64; 24], lead: f64) {
+    if lead == 0.0 {
+        return;
+    }
+    for k in 0..6 {
+        let (p, v) = (row[k], row[6 + k]);
+        row[6 + k] += lead * p;
+        row[12 + k] += lead * (0.5 * lead * p + v);
     }
 }
 

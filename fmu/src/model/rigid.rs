@@ -31,11 +31,18 @@ pub struct RigidModel {
     jacobian: [[f64; 6]; 6],
     condition_known: bool,
     inverse: Cache<InverseWithTheSolve>,
-    /// ∂(25 Real outputs)/∂(24 inputs) at the last valid evaluation, once asked for.
-    derivatives: OutputDerivatives,
+    /// Whether `buffer` and `condition_gradient` hold the derivatives of the last valid
+    /// evaluation (they are computed when first asked for).
     derivatives_known: bool,
-    /// Where `evaluate_derivatives` writes (8 kB, kept, so that no Jacobian zeroes a buffer first).
+    /// Where `evaluate_derivatives` writes (8 kB, kept, so that no Jacobian zeroes a buffer
+    /// first), with the derivatives through the extrapolation: a column of an importer's
+    /// Jacobian is read from it.
     buffer: Cache<psu6_equations::Derivatives>,
+    /// ∂κ/∂u, through the extrapolation as `buffer`.
+    condition_gradient: Cache<[f64; 24]>,
+    /// The derivatives as one table, copied from `buffer` when a call other than a column of
+    /// every output first needs it.
+    table: Cache<Option<OutputDerivatives>>,
     rows_of: Cache<RowsOf>,
     /// Inputs or parameters changed since the last evaluation.
     dirty: bool,
@@ -58,9 +65,10 @@ impl Default for RigidModel {
             jacobian: [[0.0; 6]; 6],
             condition_known: true,
             inverse: Cache::default(),
-            derivatives: OutputDerivatives([[0.0; 25]; 24]),
             derivatives_known: false,
             buffer: Cache(psu6_equations::Derivatives::ZERO),
+            condition_gradient: Cache([0.0; 24]),
+            table: Cache(None),
             rows_of: Cache::default(),
             dirty: true,
             inputs_time: 0.0,
@@ -108,33 +116,44 @@ impl Arguments<'_> {
 struct OutputDerivatives([[f64; 25]; 24]);
 
 impl OutputDerivatives {
-    /// From the generated derivatives at the extrapolated motion, `lead` seconds after the inputs
-    /// were set: with q + q̇·τ + ½q̈·τ² and q̇ + q̈·τ the rate and acceleration inputs also act
-    /// through the pose and rate.
-    /// Filled in place: it is large, and moving it costs more than filling it. Gives the
-    /// condition number where its gradient came with the kernel's certified one (the bits a
-    /// read computes), None where an SVD gave it. Inlined into `compute_derivatives`'s AVX build,
-    /// where the columns' copies are 32-byte moves.
-    #[inline(always)]
-    fn fill(&mut self, d: &psu6_equations::Derivatives, lead: f64) -> Option<f64> {
-        let (certified, gradient) = condition_gradient(d);
-        for (u, column) in self.0.iter_mut().enumerate() {
-            // Entry by entry: `copy_from_slice` of these short rows is a call to memcpy each.
-            *column = std::array::from_fn(|y| match y {
-                0..18 => d.motion[u][y],
-                18..24 => d.force_derivatives[y - 18][u],
-                // κ reads the pose only.
-                _ => {
-                    if u < 6 {
-                        gradient[u]
-                    } else {
-                        0.0
-                    }
-                }
-            });
+    /// The table of the derivatives in `d` and κ's `condition_gradient`.
+    fn of(d: &psu6_equations::Derivatives, condition_gradient: &[f64; 24]) -> OutputDerivatives {
+        let mut table = OutputDerivatives([[0.0; 25]; 24]);
+        for (u, column) in table.0.iter_mut().enumerate() {
+            Column::of(d, condition_gradient, u).scaled_into(1.0, column);
         }
-        super::through_extrapolation(&mut self.0, lead);
-        certified
+        table
+    }
+}
+
+/// ∂(the 25 Real outputs)/∂(input `u`), read where the derivatives keep it.
+pub struct Column<'a> {
+    derivatives: &'a psu6_equations::Derivatives,
+    condition_gradient: &'a [f64; 24],
+    u: usize,
+}
+
+impl Column<'_> {
+    #[inline(always)]
+    fn of<'a>(derivatives: &'a psu6_equations::Derivatives, condition_gradient: &'a [f64; 24], u: usize) -> Column<'a> {
+        Column { derivatives, condition_gradient, u }
+    }
+
+    /// The column times `seed` into `out`, in [`ROWS`]' order.
+    #[inline(always)]
+    pub fn scaled_into(&self, seed: f64, out: &mut [f64; 25]) {
+        let (d, u) = (self.derivatives, self.u);
+        // Every product before the first write, so that they vectorize (`out` might overlap
+        // what is read, for all the compiler knows once this is inlined).
+        let mut products = [0.0; 25];
+        for (p, x) in products.iter_mut().zip(&d.motion[u]) {
+            *p = x * seed;
+        }
+        for (p, row) in products[18..].iter_mut().zip(&d.force_derivatives) {
+            *p = row[u] * seed;
+        }
+        products[24] = self.condition_gradient[u] * seed;
+        *out = products;
     }
 }
 
@@ -398,23 +417,26 @@ impl RigidModel {
             "an input (derivatives are with respect to the 24 inputs)",
         ];
         self.rows_of.check((&ROWS, &COLUMNS), (unknowns, knowns), (&TABLE, what))?;
-        self.output_derivatives(notice)?;
-        self.rows_of.contract(&self.derivatives.0, (&ROWS, &COLUMNS), (unknowns, knowns), (seed, sensitivity), adjoint);
-        Ok(())
-    }
-
-    /// The derivatives at the last valid evaluation, computed the first time they are asked for.
-    /// Inlined, the computation not: an importer's Jacobian is a call per known, and all but
-    /// the first find them known.
-    #[inline]
-    fn output_derivatives(&mut self, notice: &mut Option<String>) -> Result<&OutputDerivatives, String> {
         if !self.derivatives_current() {
             self.compute_derivatives(notice)?;
         }
-        Ok(&self.derivatives)
+        // The first column of an importer's Jacobian (the call that found the derivatives to
+        // compute) as the others, without the table.
+        if let (false, [known], [seed], Ok(out)) =
+            (adjoint, knowns, seed, <&mut [f64; 25]>::try_from(&mut *sensitivity))
+        {
+            if let Some(column) = self.current_column(unknowns, *known) {
+                column.scaled_into(*seed, out);
+                return Ok(());
+            }
+        }
+        let (buffer, gradient) = (&self.buffer, &self.condition_gradient);
+        let table = self.table.get_or_insert_with(|| OutputDerivatives::of(buffer, gradient));
+        self.rows_of.contract(&table.0, (&ROWS, &COLUMNS), (unknowns, knowns), (seed, sensitivity), adjoint);
+        Ok(())
     }
 
-    /// Whether the table holds the derivatives of the current inputs and time.
+    /// Whether the derivatives kept are those of the current inputs and time.
     #[inline(always)]
     fn derivatives_current(&self) -> bool {
         !self.dirty && self.reachable && self.derivatives_known
@@ -424,20 +446,21 @@ impl RigidModel {
     /// that order and the derivatives are current: a column of an importer's Jacobian, which
     /// needs none of [`RigidModel::derivative`]'s checks of lists. None for anything else.
     #[inline(always)]
-    pub fn current_column(&self, unknowns: &[u32], known: u32) -> Option<&[f64; 25]> {
+    pub fn current_column(&self, unknowns: &[u32], known: u32) -> Option<Column<'_>> {
         let unknowns: &[u32; 25] = unknowns.try_into().ok()?;
         // Without a branch per reference, and without a call to bcmp.
         let differences = unknowns.iter().zip(&EVERY_OUTPUT).fold(0, |d, (a, b)| d | (a ^ b));
-        if differences != 0 || !self.derivatives_current() {
+        let u = usize::from(COLUMNS.of(known));
+        // NONE is past the last column.
+        if differences != 0 || !self.derivatives_current() || u >= 24 {
             return None;
         }
-        // NONE is past the last column.
-        self.derivatives.0.get(usize::from(COLUMNS.of(known)))
+        Some(Column::of(&self.buffer, &self.condition_gradient, u))
     }
 
     avx_dispatched_method! {
-        /// With AVX where the CPU has it, as `update`: the table's columns are then copied by
-        /// 32-byte moves.
+        /// With AVX where the CPU has it, as `update`: κ's reduction and gradient, inlined, are
+        /// then 32-byte operations.
         #[inline(never)]
         fn compute_derivatives / compute_derivatives_avx => compute_derivatives_baseline
             (&mut self, notice: &mut Option<String>) -> Result<(), String>
@@ -489,13 +512,23 @@ impl RigidModel {
         true
     }
 
-    /// The derivatives' table from the buffer `evaluate_derivatives` wrote, and
-    /// `jacobian_condition` from their certified one if a read has not computed it yet: the same
-    /// bits, without computing it again.
+    /// κ's gradient to the buffer `evaluate_derivatives` wrote, and both through the
+    /// extrapolation, `lead` seconds after the inputs were set: with q + q̇·τ + ½q̈·τ² and
+    /// q̇ + q̈·τ the rate and acceleration inputs also act through the pose and rate. In place,
+    /// with no table: a column is read from them. And `jacobian_condition` from their certified
+    /// one if a read has not computed it yet: the same bits, without computing it again.
     #[inline(always)]
     fn keep_derivatives(&mut self) {
         let lead = self.time() - self.inputs_time;
-        let certified = self.derivatives.fill(&self.buffer, lead);
+        let (certified, gradient) = condition_gradient(&self.buffer);
+        // κ reads the pose only.
+        *self.condition_gradient = std::array::from_fn(|u| if u < 6 { gradient[u] } else { 0.0 });
+        let d = &mut *self.buffer;
+        super::through_extrapolation(&mut d.motion, lead);
+        for row in d.force_derivatives.iter_mut().chain([&mut *self.condition_gradient]) {
+            super::row_through_extrapolation(row, lead);
+        }
+        *self.table = None;
         self.derivatives_known = true;
         if let (false, Some(condition)) = (self.condition_known, certified) {
             self.values[rigid::JACOBIAN_CONDITION] = condition;
