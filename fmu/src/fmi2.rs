@@ -6,6 +6,8 @@
 use std::ffi::{c_char, c_int, c_void};
 use std::ptr::null_mut;
 
+#[cfg(target_arch = "x86_64")]
+use crate::instance::runs_avx;
 use crate::instance::{
     c_string, call, call_for, current_column, do_step, free_instance, guard, instantiation_name, slice_argument,
     slice_argument_mut, state::*, Instance, Interface, Logger, Status,
@@ -397,35 +399,68 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     dv_known: *const f64,
     dv_unknown: *mut f64,
 ) -> Fmi2Status {
+    // With AVX where the CPU has it: a column is then scaled by 32-byte moves.
+    #[cfg(target_arch = "x86_64")]
+    if unsafe { runs_avx::<Logger2>(c) } {
+        // SAFETY: the CPU has AVX.
+        return unsafe { directional_derivative_avx(c, unknowns, n_unknowns, knowns, n_knowns, dv_known, dv_unknown) };
+    }
+    unsafe { directional_derivative(c, unknowns, n_unknowns, knowns, n_knowns, dv_known, dv_unknown) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn directional_derivative_avx(
+    c: Component,
+    unknowns: *const u32,
+    n_unknowns: usize,
+    knowns: *const u32,
+    n_knowns: usize,
+    dv_known: *const f64,
+    dv_unknown: *mut f64,
+) -> Fmi2Status {
+    unsafe { directional_derivative(c, unknowns, n_unknowns, knowns, n_knowns, dv_known, dv_unknown) }
+}
+
+/// A column of the outputs' Jacobian by the short path; any other call checked. The baseline
+/// build, which a test calls on a CPU with AVX too.
+#[inline(always)]
+pub(crate) unsafe fn directional_derivative(
+    c: Component,
+    unknowns: *const u32,
+    n_unknowns: usize,
+    knowns: *const u32,
+    n_knowns: usize,
+    dv_known: *const f64,
+    dv_unknown: *mut f64,
+) -> Fmi2Status {
     let lists = ((unknowns, n_unknowns), (knowns, n_knowns));
     let (seed, sensitivity) = ((dv_known, n_knowns), (dv_unknown, n_unknowns));
     if let Some(status) = unsafe { current_column::<Logger2>(c, MASK_DIRECTIONAL_DERIVATIVE, lists, seed, sensitivity) }
     {
         return status;
     }
-    // Out of line, so that the column above saves no registers for it.
-    #[inline(never)]
-    unsafe fn checked(
-        c: Component,
-        (unknowns, n_unknowns): (*const u32, usize),
-        (knowns, n_knowns): (*const u32, usize),
-        dv_known: *const f64,
-        dv_unknown: *mut f64,
-    ) -> Fmi2Status {
-        with(c, "fmi2GetDirectionalDerivative", MASK_DIRECTIONAL_DERIVATIVE, |instance| unsafe {
-            instance.derivative(
-                "fmi2GetDirectionalDerivative",
-                (
-                    slice_argument(unknowns, n_unknowns, "vUnknown_ref[]"),
-                    slice_argument(knowns, n_knowns, "vKnown_ref[]"),
-                ),
-                slice_argument(dv_known, n_knowns, "dvKnown[]"),
-                slice_argument_mut(dv_unknown, n_unknowns, "dvUnknown[]"),
-                false,
-            )
-        })
-    }
-    unsafe { checked(c, lists.0, lists.1, dv_known, dv_unknown) }
+    unsafe { checked_directional_derivative(c, lists.0, lists.1, dv_known, dv_unknown) }
+}
+
+/// Out of line, so that the short path saves no registers for it.
+#[inline(never)]
+unsafe fn checked_directional_derivative(
+    c: Component,
+    (unknowns, n_unknowns): (*const u32, usize),
+    (knowns, n_knowns): (*const u32, usize),
+    dv_known: *const f64,
+    dv_unknown: *mut f64,
+) -> Fmi2Status {
+    with(c, "fmi2GetDirectionalDerivative", MASK_DIRECTIONAL_DERIVATIVE, |instance| unsafe {
+        instance.derivative(
+            "fmi2GetDirectionalDerivative",
+            (slice_argument(unknowns, n_unknowns, "vUnknown_ref[]"), slice_argument(knowns, n_knowns, "vKnown_ref[]")),
+            slice_argument(dv_known, n_knowns, "dvKnown[]"),
+            slice_argument_mut(dv_unknown, n_unknowns, "dvUnknown[]"),
+            false,
+        )
+    })
 }
 
 // ---- Model exchange ----

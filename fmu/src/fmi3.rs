@@ -8,6 +8,8 @@
 use std::ffi::{c_char, c_int, c_void};
 use std::ptr::null_mut;
 
+#[cfg(target_arch = "x86_64")]
+use crate::instance::runs_avx;
 use crate::instance::{
     c_string, call, call_for, current_column, do_step, free_instance, guard, instantiation_name, slice_argument,
     slice_argument_mut, state::*, Instance, Interface, Logger, Status,
@@ -561,46 +563,86 @@ fn binary(instance: Fmi3Instance, function: &str, mask: u32, vr: *const u32, nvr
     })
 }
 
-/// `fmi3GetDirectionalDerivative` and `fmi3GetAdjointDerivative`.
-macro_rules! derivative {
-    ($($name:ident, $adjoint:expr;)*) => {$(
-        #[no_mangle]
-        #[allow(clippy::too_many_arguments)] // the standard's signature
-        pub unsafe extern "C" fn $name(
-            instance: Fmi3Instance,
-            unknowns: *const u32,
-            n_unknowns: usize,
-            knowns: *const u32,
-            n_knowns: usize,
-            seed: *const f64,
-            n_seed: usize,
-            sensitivity: *mut f64,
-            n_sensitivity: usize,
-        ) -> Fmi3Status {
-            let lists = ((unknowns, n_unknowns), (knowns, n_knowns));
-            if !$adjoint {
-                if let Some(status) = unsafe {
-                    current_column::<Logger3>(instance, MASK_DERIVATIVES, lists, (seed, n_seed), (sensitivity, n_sensitivity))
-                } {
-                    return status;
-                }
-            }
-            with(instance, stringify!($name), MASK_DERIVATIVES, |instance| unsafe {
-                instance.derivative(
-                    stringify!($name),
-                    (slice_argument(unknowns, n_unknowns, "unknowns[]"), slice_argument(knowns, n_knowns, "knowns[]")),
-                    slice_argument(seed, n_seed, "seed[]"),
-                    slice_argument_mut(sensitivity, n_sensitivity, "sensitivity[]"),
-                    $adjoint,
-                )
-            })
-        }
-    )*};
+#[no_mangle]
+#[allow(clippy::too_many_arguments)] // the standard's signature
+pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
+    instance: Fmi3Instance,
+    unknowns: *const u32,
+    n_unknowns: usize,
+    knowns: *const u32,
+    n_knowns: usize,
+    seed: *const f64,
+    n_seed: usize,
+    sensitivity: *mut f64,
+    n_sensitivity: usize,
+) -> Fmi3Status {
+    let arguments = (unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity);
+    // With AVX where the CPU has it: a column is then scaled by 32-byte moves.
+    #[cfg(target_arch = "x86_64")]
+    if unsafe { runs_avx::<Logger3>(instance) } {
+        // SAFETY: the CPU has AVX.
+        return unsafe { directional_derivative_avx(instance, arguments) };
+    }
+    unsafe { directional_derivative(instance, arguments) }
 }
 
-derivative! {
-    fmi3GetDirectionalDerivative, false;
-    fmi3GetAdjointDerivative, true;
+/// The arguments of a derivative call after the instance.
+type DerivativeArguments = (*const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize);
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn directional_derivative_avx(instance: Fmi3Instance, arguments: DerivativeArguments) -> Fmi3Status {
+    unsafe { directional_derivative(instance, arguments) }
+}
+
+/// A column of the outputs' Jacobian by the short path; any other call checked.
+#[inline(always)]
+unsafe fn directional_derivative(instance: Fmi3Instance, arguments: DerivativeArguments) -> Fmi3Status {
+    let (unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity) = arguments;
+    let lists = ((unknowns, n_unknowns), (knowns, n_knowns));
+    if let Some(status) = unsafe {
+        current_column::<Logger3>(instance, MASK_DERIVATIVES, lists, (seed, n_seed), (sensitivity, n_sensitivity))
+    } {
+        return status;
+    }
+    unsafe { checked_derivative("fmi3GetDirectionalDerivative", false, instance, arguments) }
+}
+
+#[no_mangle]
+#[allow(clippy::too_many_arguments)] // the standard's signature
+pub unsafe extern "C" fn fmi3GetAdjointDerivative(
+    instance: Fmi3Instance,
+    unknowns: *const u32,
+    n_unknowns: usize,
+    knowns: *const u32,
+    n_knowns: usize,
+    seed: *const f64,
+    n_seed: usize,
+    sensitivity: *mut f64,
+    n_sensitivity: usize,
+) -> Fmi3Status {
+    let arguments = (unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity);
+    unsafe { checked_derivative("fmi3GetAdjointDerivative", true, instance, arguments) }
+}
+
+/// A directional (or, with `adjoint`, adjoint) derivative, every argument checked. Out of
+/// line, so that the short path saves no registers for it.
+#[inline(never)]
+unsafe fn checked_derivative(
+    function: &str,
+    adjoint: bool,
+    instance: Fmi3Instance,
+    (unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity): DerivativeArguments,
+) -> Fmi3Status {
+    with(instance, function, MASK_DERIVATIVES, |instance| unsafe {
+        instance.derivative(
+            function,
+            (slice_argument(unknowns, n_unknowns, "unknowns[]"), slice_argument(knowns, n_knowns, "knowns[]")),
+            slice_argument(seed, n_seed, "seed[]"),
+            slice_argument_mut(sensitivity, n_sensitivity, "sensitivity[]"),
+            adjoint,
+        )
+    })
 }
 
 /// Functions of interface types and features this FMU does not have.

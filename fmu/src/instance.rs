@@ -82,6 +82,9 @@ pub struct Instance<L: Logger> {
     /// Where a derivative call's evaluation leaves its stroke notice, taken (and logged) at once:
     /// a field, not a local, so that the usual call, which evaluates nothing, only tests it.
     notice: Option<String>,
+    /// Whether the CPU runs AVX, looked up when the instance is made: a short path's choice of
+    /// build is then a load, with no call that would have it save registers.
+    avx: bool,
 }
 
 impl<L: Logger> Drop for Instance<L> {
@@ -106,6 +109,7 @@ impl<L: Logger> Instance<L> {
             logger,
             snapshots: Vec::new(),
             notice: None,
+            avx: psu6_equations::kernel::avx(),
         }
     }
 
@@ -270,6 +274,15 @@ pub unsafe fn current_column<L: Logger>(
     // SAFETY: as long as the unknowns, which are 25.
     column.scaled_into(unsafe { *seed.0 }, unsafe { &mut *sensitivity.0.cast::<[f64; 25]>() });
     Some(Status::Ok as std::ffi::c_int)
+}
+
+/// Whether `instance` runs on a CPU with AVX (false for NULL).
+/// # Safety
+/// As [`call`].
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub unsafe fn runs_avx<L: Logger>(instance: *mut c_void) -> bool {
+    unsafe { (instance as *const Instance<L>).as_ref() }.is_some_and(|instance| instance.avx)
 }
 
 /// Value references passed in, or the name of the argument that was NULL.

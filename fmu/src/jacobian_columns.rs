@@ -1,7 +1,8 @@
 //! An importer's Jacobian, a column a call (every output in order, one known), takes a short
-//! path ([`crate::instance::current_column`]). Through the C API of FMI 2 and FMI 3: it gives
-//! the bits the general path gives for the same outputs listed backwards, and never a column of
-//! inputs or a time since replaced, nor one of a pose that has no solution.
+//! path ([`crate::instance::current_column`]). Through the C API of FMI 2 (and FMI 2's
+//! baseline build) and FMI 3: it gives the bits the general path gives for the same outputs
+//! listed backwards, and never a column of inputs or a time since replaced, nor one of a pose
+//! that has no solution.
 
 use psu6_model::signals::{Kind, Role};
 
@@ -27,6 +28,22 @@ impl Api for Fmi2 {
     fn derivative(&mut self, unknowns: &[u32], known: u32, seed: f64, out: &mut [f64]) -> i32 {
         let (n, out) = (unknowns.len(), out.as_mut_ptr());
         unsafe { crate::fmi2::fmi2GetDirectionalDerivative(self.0, unknowns.as_ptr(), n, &known, 1, &seed, out) }
+    }
+}
+
+/// FMI 2's directional derivative in its baseline build, whatever the CPU.
+struct Fmi2Baseline(*mut std::ffi::c_void);
+
+impl Api for Fmi2Baseline {
+    fn set(&mut self, refs: &[u32], values: &[f64]) -> i32 {
+        Fmi2(self.0).set(refs, values)
+    }
+    fn step(&mut self, time: f64, step: f64) -> i32 {
+        Fmi2(self.0).step(time, step)
+    }
+    fn derivative(&mut self, unknowns: &[u32], known: u32, seed: f64, out: &mut [f64]) -> i32 {
+        let (n, out) = (unknowns.len(), out.as_mut_ptr());
+        unsafe { crate::fmi2::directional_derivative(self.0, unknowns.as_ptr(), n, &known, 1, &seed, out) }
     }
 }
 
@@ -102,6 +119,12 @@ fn fmi2_jacobian_columns_have_the_general_paths_bits_and_are_never_stale() {
     assert_eq!(fmi2EnterInitializationMode(c), 0);
     assert_eq!(fmi2ExitInitializationMode(c), 0);
     columns_agree_with_the_general_path(&mut Fmi2(c));
+    unsafe { fmi2FreeInstance(c) };
+    let c = instantiate_quietly(Which::Rigid, "baseline columns");
+    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), 0);
+    assert_eq!(fmi2EnterInitializationMode(c), 0);
+    assert_eq!(fmi2ExitInitializationMode(c), 0);
+    columns_agree_with_the_general_path(&mut Fmi2Baseline(c));
     unsafe { fmi2FreeInstance(c) };
 }
 
