@@ -83,6 +83,9 @@ pub struct Equations {
     pub chains: Vec<ChainEquations>,
     /// `Q = E_q[L] − Q_load`, so that `Jᵀ·F = Q`.
     pub generalized_force: [Expr; 6],
+    /// The chains' joint forces and moments summed over each lane of the matching `derive_*`
+    /// was given (see [`chain_sums`]), lane 0's sum and lane 1's: for two lanes to add them.
+    pub lane_sums: Vec<(Expr, Expr)>,
 }
 
 impl Equations {
@@ -118,13 +121,24 @@ pub(crate) fn euler_lagrange<const N: usize>(
 
 /// Builds the equations of `rig`, every number folded in.
 pub fn derive(rig: &Rig) -> Equations {
-    derive_for_lanes(rig, &[])
+    derive_with(rig, &[], false)
+}
+
+/// [`derive`] with the chains' forces and moments summed lane by lane of `matching` (0-based
+/// pairs of chains), as [`chain_sums`] says.
+pub fn derive_summed_for(rig: &Rig, matching: &[(usize, usize)]) -> Equations {
+    derive_with(rig, matching, false)
 }
 
 /// Builds the equations of `rig` so that the chains of each pair in `matching` (0-based) have
 /// the same shape: a number that differs between the two stays a [`Graph::lane_constant`]
 /// instead of being folded in. Numbers equal in both, zeros and ones among them, still fold.
+/// The sums over the chains as [`derive_summed_for`].
 pub fn derive_for_lanes(rig: &Rig, matching: &[(usize, usize)]) -> Equations {
+    derive_with(rig, matching, true)
+}
+
+fn derive_with(rig: &Rig, matching: &[(usize, usize)], lane_constants: bool) -> Equations {
     let mut g = Graph::new();
     let inputs = Inputs::new(&mut g);
     let q = inputs.q;
@@ -137,14 +151,7 @@ pub fn derive_for_lanes(rig: &Rig, matching: &[(usize, usize)]) -> Equations {
     let mut generalized_force =
         rotation_equations(&mut g, (&inputs.q, &inputs.q_dot, &inputs.platform), &axes, &mut d_dt_q);
     // Forces the carried points need, and their moments about O0, summed and projected once.
-    let zero = g.zero();
-    let (mut point_forces, mut point_moments) = ([zero; 3], [zero; 3]);
-    let mut pull_back = |g: &mut Graph, point: &CarriedPoint, force: &Vec3| {
-        let moment = vector::cross(g, &point.offset, force);
-        point_forces = vector::add(g, &point_forces, force);
-        point_moments = vector::add(g, &point_moments, &moment);
-        moment
-    };
+    let pull_back = |g: &mut Graph, point: &CarriedPoint, force: &Vec3| vector::cross(g, &point.offset, force);
     let point_space = PointSpace::new(&mut g);
 
     // The platform's CoM: L_C = ½m|Ċ|² + m·g·C.
@@ -153,11 +160,11 @@ pub fn derive_for_lanes(rig: &Rig, matching: &[(usize, usize)]) -> Equations {
     let com_force = point_space.com_force(&mut g, mass, &gravity);
     let mut at_com = point_space.at(&g, &com);
     let com_force = com_force.map(|e| at_com.apply(&mut g, e));
-    pull_back(&mut g, &com, &com_force);
+    let com_moment = pull_back(&mut g, &com, &com_force);
 
     let mut chains = Vec::with_capacity(6);
     for k in 0..rig.chains.len() {
-        let partner = matching.iter().find_map(|&(a, b)| {
+        let partner = matching.iter().filter(|_| lane_constants).find_map(|&(a, b)| {
             if a == k {
                 Some(b)
             } else if b == k {
@@ -182,6 +189,12 @@ pub fn derive_for_lanes(rig: &Rig, matching: &[(usize, usize)]) -> Equations {
         let joint_moment = pull_back(&mut g, &point, &joint_force);
         chains.push(ChainEquations { discriminant, root, s, s_dot, s_ddot, jacobian_row, joint_force, joint_moment });
     }
+    let (forces, moments): (Vec<Vec3>, Vec<Vec3>) = chains.iter().map(|c| (c.joint_force, c.joint_moment)).unzip();
+    let (chain_forces, mut lane_sums) = chain_sums(&mut g, &forces, matching);
+    let (chain_moments, moment_lanes) = chain_sums(&mut g, &moments, matching);
+    lane_sums.extend(moment_lanes);
+    let point_forces = vector::add(&mut g, &com_force, &chain_forces);
+    let point_moments = vector::add(&mut g, &com_moment, &chain_moments);
     // (∂p/∂q)ᵀ·F: ∂p/∂x = 1 and ∂p/∂θ_k = e_k × r, so (e_k × r)·F = e_k·(r × F).
     for k in 0..3 {
         generalized_force[k] = g.add(generalized_force[k], point_forces[k]);
@@ -190,7 +203,25 @@ pub fn derive_for_lanes(rig: &Rig, matching: &[(usize, usize)]) -> Equations {
     }
     let generalized_load = generalized_load(&mut g, (&inputs.q_dot, &inputs.load), &motion, &axes);
     let generalized_force = std::array::from_fn(|k| g.sub(generalized_force[k], generalized_load[k]));
-    Equations { graph: g, inputs, chains, generalized_force }
+    Equations { graph: g, inputs, chains, generalized_force, lane_sums }
+}
+
+/// Σ of the chains' `values`: with a `matching` of every chain, each lane's chains summed in
+/// the matching's order, then the two lanes (`(a₀ + a₁) + a₂` and `(b₀ + b₁) + b₂`, then their
+/// sum), so that two lanes add the pairs the chains computed and only the last addition reads
+/// lane 1 out; without one, in chain order. With the lanes' sums, per component.
+fn chain_sums(g: &mut Graph, values: &[Vec3], matching: &[(usize, usize)]) -> (Vec3, Vec<(Expr, Expr)>) {
+    let zero = g.zero();
+    if matching.len() * 2 != values.len() {
+        let sum = values.iter().fold([zero; 3], |sum, v| vector::add(g, &sum, v));
+        return (sum, Vec::new());
+    }
+    let lane = |g: &mut Graph, side: fn(&(usize, usize)) -> usize| {
+        let first = values[side(&matching[0])];
+        matching[1..].iter().fold(first, |sum, pair| vector::add(g, &sum, &values[side(pair)]))
+    };
+    let (low, high) = (lane(g, |p| p.0), lane(g, |p| p.1));
+    (vector::add(g, &low, &high), (0..3).map(|k| (low[k], high[k])).collect())
 }
 
 /// The platform's placement and motion in terms of q, q̇ and q̈.
@@ -568,6 +599,8 @@ pub struct InputDerivatives {
     /// joint force and moment), input by input: the same list for every chain, so that
     /// matched chains can compute them in two lanes.
     pub chain_results: Vec<Vec<Expr>>,
+    /// The derivatives of [`Equations::lane_sums`], input by input.
+    pub lane_sums: Vec<(Expr, Expr)>,
 }
 
 impl InputDerivatives {
@@ -590,6 +623,7 @@ impl InputDerivatives {
             jacobian: [[[zero; 6]; 6]; 6],
             generalized_force: [[zero; 24]; 6],
             chain_results: vec![Vec::new(); eq.chains.len()],
+            lane_sums: Vec::new(),
         };
         for (u, &input) in inputs.iter().enumerate() {
             let mut d = Derivative::partial(g, input);
@@ -619,6 +653,9 @@ impl InputDerivatives {
                 for e in own.chain(row).chain(joint) {
                     results.push(d.apply(g, e));
                 }
+            }
+            for &(low, high) in &eq.lane_sums {
+                derivatives.lane_sums.push((d.apply(g, low), d.apply(g, high)));
             }
         }
         derivatives

@@ -145,7 +145,7 @@ impl Matcher<'_> {
 /// The pairs for `eq`: every result a chain has on its own (guards, motion, Jacobian row, and
 /// the force and moment it needs at its joint).
 pub fn pair_equations(eq: &Equations) -> Pairing {
-    pair_chains(&eq.graph, &chain_results(eq))
+    pair_chains_and_sums(&eq.graph, &chain_results(eq), &eq.lane_sums)
 }
 
 fn chain_results(eq: &Equations) -> Vec<Vec<Expr>> {
@@ -177,7 +177,12 @@ fn same_operation(a: Node, b: Node) -> bool {
 
 /// The pairs for `eq`'s chains as `matching` pairs them, with each chain's `extra` results
 /// after its own (the derivatives' per-chain results, say).
-pub fn pair_equations_with(eq: &Equations, extra: &[Vec<Expr>], matching: &[(usize, usize)]) -> Pairing {
+/// `extra_sums` the derivatives' own [`Equations::lane_sums`].
+pub fn pair_equations_with(
+    eq: &Equations,
+    (extra, extra_sums): (&[Vec<Expr>], &[(Expr, Expr)]),
+    matching: &[(usize, usize)],
+) -> Pairing {
     let results: Vec<Vec<Expr>> = chain_results(eq)
         .into_iter()
         .zip(extra)
@@ -186,12 +191,20 @@ pub fn pair_equations_with(eq: &Equations, extra: &[Vec<Expr>], matching: &[(usi
     let mut matcher = Matcher { graph: &eq.graph, memo: HashMap::new(), pairs: Vec::new() };
     let gains: HashMap<(usize, usize), HashSet<usize>> =
         matching.iter().map(|&(i, j)| ((i, j), matcher.shared(&results[i], &results[j]))).collect();
-    matcher.pairing(matching.to_vec(), &gains)
+    let sums: Vec<(Expr, Expr)> = eq.lane_sums.iter().chain(extra_sums).copied().collect();
+    let summed = matcher.shared_sums(&sums);
+    matcher.pairing(matching.to_vec(), &gains, summed)
 }
 
 /// Pairs the chains whose `results` (one list per chain, same order) match best, and finds the
 /// operations they can share. Chains are matched so as to pair the most operations.
 pub fn pair_chains(graph: &Graph, results: &[Vec<Expr>]) -> Pairing {
+    pair_chains_and_sums(graph, results, &[])
+}
+
+/// [`pair_chains`], and the operations of `lane_sums` (sums over the chains of each lane, lane 0
+/// and lane 1) that two lanes can compute.
+fn pair_chains_and_sums(graph: &Graph, results: &[Vec<Expr>], lane_sums: &[(Expr, Expr)]) -> Pairing {
     let mut matcher = Matcher { graph, memo: HashMap::new(), pairs: Vec::new() };
     let n = results.len();
     let mut gains = HashMap::new();
@@ -201,7 +214,8 @@ pub fn pair_chains(graph: &Graph, results: &[Vec<Expr>]) -> Pairing {
         }
     }
     let matching = best_matching(&(0..n).collect::<Vec<_>>(), &|i, j| gains[&(i, j)].len()).1;
-    matcher.pairing(matching, &gains)
+    let summed = matcher.shared_sums(lane_sums);
+    matcher.pairing(matching, &gains, summed)
 }
 
 impl Matcher<'_> {
@@ -214,9 +228,21 @@ impl Matcher<'_> {
         used
     }
 
-    /// The pairing of the chains as `matching` pairs them, from each pair's `gains`.
-    fn pairing(self, matching: Vec<(usize, usize)>, gains: &HashMap<(usize, usize), HashSet<usize>>) -> Pairing {
-        let mut used = HashSet::new();
+    /// The pairs the lanes' sums over the chains can share.
+    fn shared_sums(&mut self, lane_sums: &[(Expr, Expr)]) -> HashSet<usize> {
+        let (lows, highs): (Vec<Expr>, Vec<Expr>) = lane_sums.iter().copied().unzip();
+        self.shared(&lows, &highs)
+    }
+
+    /// The pairing of the chains as `matching` pairs them, from each pair's `gains`, with the
+    /// pairs of the lanes' sums.
+    fn pairing(
+        self,
+        matching: Vec<(usize, usize)>,
+        gains: &HashMap<(usize, usize), HashSet<usize>>,
+        summed: HashSet<usize>,
+    ) -> Pairing {
+        let mut used = summed;
         for pair in &matching {
             used.extend(&gains[pair]);
         }

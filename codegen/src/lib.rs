@@ -47,7 +47,9 @@ impl Default for Options {
 /// derived again with lane constants where the matched chains' numbers differ, and the cheaper
 /// of the two is kept (fewer flops left scalar plus paired operations).
 fn equations_for_lanes(rig: &Rig) -> (lagrange::Equations, lanes::Pairing) {
-    let folded = lagrange::derive(rig);
+    // Derived again with the sums over the chains in the matching's order, for two lanes.
+    let matching = lanes::pair_equations(&lagrange::derive(rig)).matching;
+    let folded = lagrange::derive_summed_for(rig, &matching);
     let folded_pairs = lanes::pair_equations(&folded);
     if folded_pairs.pairs_every_result(&folded) {
         return (folded, folded_pairs);
@@ -77,7 +79,8 @@ pub fn generate_with(rig: &Rig, source: &str, options: Options) -> Generated {
     let pairing = if options.pair_chains { pairing } else { lanes::Pairing::default() };
     let derivatives = lagrange::InputDerivatives::of(&mut equations);
     // The derivatives' own pairs, for the chains as the equations pair them.
-    let derivative_pairing = lanes::pair_equations_with(&equations, &derivatives.chain_results, &pairing.matching);
+    let derivative_pairing =
+        lanes::pair_equations_with(&equations, (&derivatives.chain_results, &derivatives.lane_sums), &pairing.matching);
     let mut elastic = elastic::derive_elastic(rig);
     let elastic_partials = elastic::ElasticPartials::of(&mut elastic);
     let code = emit::emit(

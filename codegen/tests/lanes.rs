@@ -1,7 +1,7 @@
 //! Matching chains and pairing their operations.
 
-use psu6_codegen::expr::{Graph, Node};
-use psu6_codegen::lanes::{pair_chains, pair_equations, Operand, Pairing};
+use psu6_codegen::expr::{Expr, Graph, Node};
+use psu6_codegen::lanes::{pair_chains, pair_equations, pair_equations_with, Operand, Pairing};
 use psu6_model::Rig;
 
 fn operands(pairing: &Pairing, id: usize) -> Vec<Operand> {
@@ -107,4 +107,38 @@ fn the_same_input_of_two_chains_packs_into_a_pair() {
     // Another quantity is not packed with it.
     let c = g.mul(five, x);
     assert!(pair_chains(&g, &[vec![a], vec![c]]).used.is_empty());
+}
+
+/// Derived for the matched chains' lanes, the chains' forces and moments are summed lane by
+/// lane: each lane's sum is one paired operation with the other lane's, in the equations and in
+/// their derivatives.
+#[test]
+fn sums_over_the_chains_are_two_lanes_added() {
+    let rig = Rig::wind_tunnel();
+    let matching = pair_equations(&psu6_codegen::lagrange::derive(&rig)).matching;
+    let mut eq = psu6_codegen::lagrange::derive_for_lanes(&rig, &matching);
+    let pairing = pair_equations(&eq);
+    assert_eq!(pairing.matching, matching);
+    let paired = |pairing: &Pairing, sums: &[(Expr, Expr)]| {
+        sums.iter()
+            .filter(|&&(low, high)| {
+                pairing.owner.get(&low).is_some_and(|&(pair, lane)| {
+                    lane == 0 && pairing.pairs[pair].lanes == [low, high] && pairing.used.contains(&pair)
+                })
+            })
+            .count()
+    };
+    assert_eq!(eq.lane_sums.len(), 6, "three force and three moment components");
+    // The vertical force's lanes differ in shape: every chain's carries the same weight term,
+    // which the engine collects where two chains' forces are added.
+    assert_eq!(paired(&pairing, &eq.lane_sums), 5);
+    let derivatives = psu6_codegen::lagrange::InputDerivatives::of(&mut eq);
+    let varying: Vec<(Expr, Expr)> =
+        derivatives.lane_sums.iter().copied().filter(|&(low, _)| eq.graph.known_value(low).is_none()).collect();
+    let pairing = pair_equations_with(&eq, (&derivatives.chain_results, &derivatives.lane_sums), &matching);
+    // Of the 144 (six components, 24 inputs), 48 are constants (the load's among them), and
+    // where the engine collects terms across two chains the lanes differ in shape again.
+    assert_eq!((varying.len(), paired(&pairing, &varying)), (96, 85));
+    // In chain order, without a matching, nothing is summed by lanes.
+    assert!(psu6_codegen::lagrange::derive(&rig).lane_sums.is_empty());
 }
