@@ -5,7 +5,7 @@
 //!   (b) at most 3×);
 //! - the elastic FMU reading F1..F6 and the six pose errors (target: at least 200× real time);
 //! - the rigid FMU's full Jacobian of its 25 Real outputs, the inputs set and one directional
-//!   derivative per input (target: at most 8× the generated evaluate).
+//!   derivative per input, FMI 2 and FMI 3 (target: at most 8× the generated evaluate).
 //!
 //! `cargo bench -p psu6-fmu`: criterion's time per step, then the ratios and real-time factors
 //! from one interleaved run (`cargo bench -p psu6-fmu -- zzz_no_bench` skips criterion's).
@@ -20,7 +20,8 @@ use std::time::Instant;
 use criterion::{criterion_group, Criterion};
 use harness::{Model, Stepper};
 
-const JACOBIAN: &str = "rigid FMI 2 full Jacobian (25 outputs × 24 inputs)";
+const JACOBIANS: [&str; 2] =
+    ["rigid FMI 2 full Jacobian (25 outputs × 24 inputs)", "rigid FMI 3 full Jacobian (25 outputs × 24 inputs)"];
 
 /// A fixed list of evaluations of the generated code alone, on the inputs the steps set.
 struct Evaluations {
@@ -68,8 +69,10 @@ fn bench(c: &mut Criterion) {
         group.bench_function(name, |b| b.iter(|| black_box(stepper.advance()[0])));
     }
     let mut jacobian = vec![0.0; 25 * 24];
-    let mut stepper = Stepper::new(library, Model::Rigid, false, harness::rigid_outputs(true));
-    group.bench_function(JACOBIAN, |b| b.iter(|| stepper.jacobian(black_box(&mut jacobian), false)));
+    for (name, fmi3) in JACOBIANS.into_iter().zip([false, true]) {
+        let mut stepper = Stepper::new(library, Model::Rigid, fmi3, harness::rigid_outputs(true));
+        group.bench_function(name, |b| b.iter(|| stepper.jacobian(black_box(&mut jacobian), false)));
+    }
     group.finish();
 }
 
@@ -86,11 +89,14 @@ fn ratios() {
     let library = harness::library();
     let mut evaluations = Evaluations::new();
     let mut steppers = steppers(library);
-    let mut seconds = vec![Vec::new(); steppers.len() + 2];
-    let mut jacobian_stepper = Stepper::new(library, Model::Rigid, false, harness::rigid_outputs(true));
+    let mut seconds = vec![Vec::new(); steppers.len() + 1 + JACOBIANS.len()];
+    let mut jacobian_steppers: Vec<Stepper> =
+        [false, true].map(|fmi3| Stepper::new(library, Model::Rigid, fmi3, harness::rigid_outputs(true))).into();
     let mut jacobian = vec![0.0; 25 * 24];
     for _ in 0..ROUNDS {
-        seconds[steppers.len() + 1].push(round(|| jacobian_stepper.jacobian(black_box(&mut jacobian), false)));
+        for (k, stepper) in jacobian_steppers.iter_mut().enumerate() {
+            seconds[steppers.len() + 1 + k].push(round(|| stepper.jacobian(black_box(&mut jacobian), false)));
+        }
         seconds[0].push(round(|| {
             black_box(evaluations.run());
         }));
@@ -130,12 +136,14 @@ fn ratios() {
             );
         }
     }
-    let k = steppers.len() + 1;
-    let (fastest, median) = ratio(k);
-    println!(
-        "{JACOBIAN}: {:.0} ns, {fastest:.2}x the generated evaluate (target at most 8x; median rounds {median:.2}x)",
-        rounds[k].0 * 1e9
-    );
+    for (j, name) in JACOBIANS.iter().enumerate() {
+        let k = steppers.len() + 1 + j;
+        let (fastest, median) = ratio(k);
+        println!(
+            "{name}: {:.0} ns, {fastest:.2}x the generated evaluate (target at most 8x; median rounds {median:.2}x)",
+            rounds[k].0 * 1e9
+        );
+    }
 }
 
 /// The time of one step of `step`, from a round of [`ROUND_STEPS`].

@@ -5,10 +5,11 @@
 //!
 //! SEQUENCE is `evaluate` (the generated code alone), `rigid-fmi2-a`, `rigid-fmi2-b`,
 //! `rigid-fmi3-a`, `rigid-fmi3-b` ((a) 24 slider outputs, (b) and `jacobian_condition`),
-//! `elastic-fmi2`, `elastic-fmi3`, `rigid-fmi2-jacobian` (the inputs set, then the full
-//! Jacobian of the 25 Real outputs by 24 directional derivatives) or `rigid-fmi2-read-jacobian`
-//! (the 25 outputs read before the Jacobian). Instantiation and setup cost the same for any N:
-//! the difference between two counts divided by the difference in N is the cost of one step.
+//! `elastic-fmi2`, `elastic-fmi3`, `rigid-fmi2-jacobian` and `rigid-fmi3-jacobian` (the inputs
+//! set, then the full Jacobian of the 25 Real outputs by 24 directional derivatives) or
+//! `rigid-fmi2-read-jacobian` (the 25 outputs read before the Jacobian). Instantiation and
+//! setup cost the same for any N: the difference between two counts divided by the difference
+//! in N is the cost of one step.
 
 #[path = "../benches/harness/mod.rs"]
 mod harness;
@@ -30,11 +31,16 @@ fn main() {
             let platform = std::hint::black_box(psu6_equations::PLATFORM_DEFAULT);
             sum += psu6_equations::evaluate(&part(0), &part(1), &part(2), &part(3), &platform).unwrap().forces[0];
         }
-    } else if sequence == "rigid-fmi2-jacobian" || sequence == "rigid-fmi2-read-jacobian" {
-        let mut stepper = Stepper::new(harness::library(), Model::Rigid, false, harness::rigid_outputs(true));
+    } else if let Some((fmi3, outputs_first)) = match sequence.as_str() {
+        "rigid-fmi2-jacobian" => Some((false, false)),
+        "rigid-fmi2-read-jacobian" => Some((false, true)),
+        "rigid-fmi3-jacobian" => Some((true, false)),
+        _ => None,
+    } {
+        let mut stepper = Stepper::new(harness::library(), Model::Rigid, fmi3, harness::rigid_outputs(true));
         let mut jacobian = vec![0.0; 25 * 24];
         for _ in 0..n {
-            stepper.jacobian(&mut jacobian, sequence == "rigid-fmi2-read-jacobian");
+            stepper.jacobian(&mut jacobian, outputs_first);
             sum += jacobian[0];
         }
     } else {

@@ -408,9 +408,10 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     unsafe { directional_derivative(c, unknowns, n_unknowns, knowns, n_knowns, dv_known, dv_unknown) }
 }
 
+/// C's calling convention, as the exported function's: the call to it is then a jump.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn directional_derivative_avx(
+unsafe extern "C" fn directional_derivative_avx(
     c: Component,
     unknowns: *const u32,
     n_unknowns: usize,

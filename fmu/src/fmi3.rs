@@ -576,22 +576,47 @@ pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
     sensitivity: *mut f64,
     n_sensitivity: usize,
 ) -> Fmi3Status {
-    let arguments = (unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity);
     // With AVX where the CPU has it: a column is then scaled by 32-byte moves.
     #[cfg(target_arch = "x86_64")]
     if unsafe { runs_avx::<Logger3>(instance) } {
         // SAFETY: the CPU has AVX.
-        return unsafe { directional_derivative_avx(instance, arguments) };
+        return unsafe {
+            directional_derivative_avx(
+                instance,
+                unknowns,
+                n_unknowns,
+                knowns,
+                n_knowns,
+                seed,
+                n_seed,
+                sensitivity,
+                n_sensitivity,
+            )
+        };
     }
+    let arguments = (unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity);
     unsafe { directional_derivative(instance, arguments) }
 }
 
 /// The arguments of a derivative call after the instance.
 type DerivativeArguments = (*const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize);
 
+/// C's calling convention, as the exported function's: the call to it is then a jump.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn directional_derivative_avx(instance: Fmi3Instance, arguments: DerivativeArguments) -> Fmi3Status {
+#[allow(clippy::too_many_arguments)] // the standard's signature
+unsafe extern "C" fn directional_derivative_avx(
+    instance: Fmi3Instance,
+    unknowns: *const u32,
+    n_unknowns: usize,
+    knowns: *const u32,
+    n_knowns: usize,
+    seed: *const f64,
+    n_seed: usize,
+    sensitivity: *mut f64,
+    n_sensitivity: usize,
+) -> Fmi3Status {
+    let arguments = (unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity);
     unsafe { directional_derivative(instance, arguments) }
 }
 
@@ -605,6 +630,37 @@ unsafe fn directional_derivative(instance: Fmi3Instance, arguments: DerivativeAr
     } {
         return status;
     }
+    unsafe {
+        checked_directional_derivative(
+            instance,
+            unknowns,
+            n_unknowns,
+            knowns,
+            n_knowns,
+            seed,
+            n_seed,
+            sensitivity,
+            n_sensitivity,
+        )
+    }
+}
+
+/// `fmi3GetDirectionalDerivative`, every argument checked. Out of line, so that the short path
+/// saves no registers for it, and in C's calling convention, so that the call is a jump.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)] // the standard's signature
+unsafe extern "C" fn checked_directional_derivative(
+    instance: Fmi3Instance,
+    unknowns: *const u32,
+    n_unknowns: usize,
+    knowns: *const u32,
+    n_knowns: usize,
+    seed: *const f64,
+    n_seed: usize,
+    sensitivity: *mut f64,
+    n_sensitivity: usize,
+) -> Fmi3Status {
+    let arguments = (unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity);
     unsafe { checked_derivative("fmi3GetDirectionalDerivative", false, instance, arguments) }
 }
 
@@ -625,9 +681,8 @@ pub unsafe extern "C" fn fmi3GetAdjointDerivative(
     unsafe { checked_derivative("fmi3GetAdjointDerivative", true, instance, arguments) }
 }
 
-/// A directional (or, with `adjoint`, adjoint) derivative, every argument checked. Out of
-/// line, so that the short path saves no registers for it.
-#[inline(never)]
+/// A directional (or, with `adjoint`, adjoint) derivative, every argument checked.
+#[inline(always)]
 unsafe fn checked_derivative(
     function: &str,
     adjoint: bool,

@@ -91,6 +91,18 @@ unsafe extern "C" fn quiet3(_: *mut c_void, _: c_int, _: *const c_char, _: *cons
 
 type Derivative2 =
     unsafe extern "C" fn(*mut c_void, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> c_int;
+#[allow(clippy::type_complexity)]
+type Derivative3 = unsafe extern "C" fn(
+    *mut c_void,
+    *const u32,
+    usize,
+    *const u32,
+    usize,
+    *const f64,
+    usize,
+    *mut f64,
+    usize,
+) -> c_int;
 
 /// A co-simulation instance through either standard's C API.
 pub enum Instance {
@@ -106,6 +118,7 @@ pub enum Instance {
         set: Set3,
         get: Get3,
         step: Step3,
+        derivative: Derivative3,
     },
 }
 
@@ -161,7 +174,7 @@ impl Stepper {
                     assert_eq!(step(c, self.time, STEP, 1), 0);
                     assert_eq!(get(c, outputs.as_ptr(), outputs.len(), self.outputs.as_mut_ptr()), 0);
                 }
-                Instance::Fmi3 { c, set, get, step } => {
+                Instance::Fmi3 { c, set, get, step, .. } => {
                     let (mut event, mut terminate, mut early, mut last) = (false, false, false, 0.0);
                     assert_eq!(set(c, refs.as_ptr(), refs.len(), inputs.as_ptr(), refs.len()), 0);
                     let status = step(c, self.time, STEP, true, &mut event, &mut terminate, &mut early, &mut last);
@@ -179,10 +192,12 @@ impl Stepper {
 
 impl Stepper {
     /// The full Jacobian of the outputs read (`unknowns`) with respect to the 24 inputs, as an
-    /// importer gets it: the next inputs set, then one directional derivative per input (FMI 2);
-    /// with `outputs_first`, the outputs read in between.
+    /// importer gets it: the next inputs set, then one directional derivative per input; with
+    /// `outputs_first`, the outputs read in between.
     pub fn jacobian(&mut self, jacobian: &mut [f64], outputs_first: bool) {
-        let Instance::Fmi2 { c, set, get, derivative, .. } = self.instance else { panic!("FMI 2 only") };
+        let Instance::Fmi2 { c, set, get, derivative, .. } = self.instance else {
+            return self.jacobian3(jacobian, outputs_first);
+        };
         let inputs = &self.inputs[self.steps % PRECOMPUTED_STEPS];
         self.steps += 1;
         let (refs, unknowns) = (&self.input_refs, &self.output_refs);
@@ -193,6 +208,24 @@ impl Stepper {
             }
             for (known, column) in refs.iter().zip(jacobian.chunks_exact_mut(unknowns.len())) {
                 let status = derivative(c, unknowns.as_ptr(), unknowns.len(), known, 1, &1.0, column.as_mut_ptr());
+                assert_eq!(status, 0);
+            }
+        }
+    }
+
+    /// [`Stepper::jacobian`] through FMI 3.
+    fn jacobian3(&mut self, jacobian: &mut [f64], outputs_first: bool) {
+        let Instance::Fmi3 { c, set, get, derivative, .. } = self.instance else { unreachable!("an FMI 3 instance") };
+        let inputs = &self.inputs[self.steps % PRECOMPUTED_STEPS];
+        self.steps += 1;
+        let (refs, unknowns, n) = (&self.input_refs, &self.output_refs, self.output_refs.len());
+        unsafe {
+            assert_eq!(set(c, refs.as_ptr(), refs.len(), inputs.as_ptr(), refs.len()), 0);
+            if outputs_first {
+                assert_eq!(get(c, unknowns.as_ptr(), n, self.outputs.as_mut_ptr(), n), 0);
+            }
+            for (known, column) in refs.iter().zip(jacobian.chunks_exact_mut(n)) {
+                let status = derivative(c, unknowns.as_ptr(), n, known, 1, &1.0, 1, column.as_mut_ptr(), n);
                 assert_eq!(status, 0);
             }
         }
@@ -285,7 +318,8 @@ fn instantiate3(library: *mut c_void, name: &CString, token: &CString, refs: &[u
         assert_eq!(set(c, refs.as_ptr(), refs.len(), start.as_ptr(), refs.len()), 0);
         assert_eq!(exit(c), 0);
     }
-    Instance::Fmi3 { c, set, get: symbol(library, "fmi3GetFloat64"), step: symbol(library, "fmi3DoStep") }
+    let (get, step) = (symbol(library, "fmi3GetFloat64"), symbol(library, "fmi3DoStep"));
+    Instance::Fmi3 { c, set, get, step, derivative: symbol(library, "fmi3GetDirectionalDerivative") }
 }
 
 /// The rigid FMU's 24 slider outputs, and `jacobian_condition` after them if `condition`.
