@@ -389,52 +389,55 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     })
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
-    c: Component,
-    unknowns: *const u32,
-    n_unknowns: usize,
-    knowns: *const u32,
-    n_knowns: usize,
-    dv_known: *const f64,
-    dv_unknown: *mut f64,
-) -> Fmi2Status {
-    // With AVX where the CPU has it: a column is then scaled by 32-byte moves.
-    #[cfg(target_arch = "x86_64")]
-    if unsafe { runs_avx::<Logger2>(c) } {
-        // SAFETY: the CPU has AVX.
-        return unsafe { directional_derivative_avx(c, unknowns, n_unknowns, knowns, n_knowns, dv_known, dv_unknown) };
-    }
-    unsafe { directional_derivative(c, unknowns, n_unknowns, knowns, n_knowns, dv_known, dv_unknown) }
+/// The arguments of `fmi2GetDirectionalDerivative` after the instance.
+pub(crate) type DerivativeArguments = (*const u32, usize, *const u32, usize, *const f64, *mut f64);
+
+/// `extern "C"` functions with `fmi2GetDirectionalDerivative`'s signature, each handing the
+/// arguments after the instance, as one tuple, to its body: a call from one to another with
+/// the same arguments is then a jump.
+macro_rules! with_derivative_signature {
+    ($($(#[$attribute:meta])* $visibility:vis fn $name:ident($c:ident, $arguments:ident) $body:block)*) => {$(
+        $(#[$attribute])*
+        $visibility unsafe extern "C" fn $name(
+            $c: Component,
+            unknowns: *const u32,
+            n_unknowns: usize,
+            knowns: *const u32,
+            n_knowns: usize,
+            dv_known: *const f64,
+            dv_unknown: *mut f64,
+        ) -> Fmi2Status {
+            let $arguments: DerivativeArguments = (unknowns, n_unknowns, knowns, n_knowns, dv_known, dv_unknown);
+            $body
+        }
+    )*};
 }
 
-/// C's calling convention, as the exported function's: the call to it is then a jump.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-unsafe extern "C" fn directional_derivative_avx(
-    c: Component,
-    unknowns: *const u32,
-    n_unknowns: usize,
-    knowns: *const u32,
-    n_knowns: usize,
-    dv_known: *const f64,
-    dv_unknown: *mut f64,
-) -> Fmi2Status {
-    unsafe { directional_derivative(c, unknowns, n_unknowns, knowns, n_knowns, dv_known, dv_unknown) }
+with_derivative_signature! {
+    #[no_mangle]
+    pub fn fmi2GetDirectionalDerivative(c, arguments) {
+        // With AVX where the CPU has it: a column is then scaled by 32-byte moves.
+        #[cfg(target_arch = "x86_64")]
+        if unsafe { runs_avx::<Logger2>(c) } {
+            let (unknowns, n_unknowns, knowns, n_knowns, dv_known, dv_unknown) = arguments;
+            // SAFETY: the CPU has AVX.
+            return unsafe { directional_derivative_avx(c, unknowns, n_unknowns, knowns, n_knowns, dv_known, dv_unknown) };
+        }
+        unsafe { directional_derivative(c, arguments) }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn directional_derivative_avx(c, arguments) {
+        unsafe { directional_derivative(c, arguments) }
+    }
 }
 
 /// A column of the outputs' Jacobian by the short path; any other call checked. The baseline
 /// build, which a test calls on a CPU with AVX too.
 #[inline(always)]
-pub(crate) unsafe fn directional_derivative(
-    c: Component,
-    unknowns: *const u32,
-    n_unknowns: usize,
-    knowns: *const u32,
-    n_knowns: usize,
-    dv_known: *const f64,
-    dv_unknown: *mut f64,
-) -> Fmi2Status {
+pub(crate) unsafe fn directional_derivative(c: Component, arguments: DerivativeArguments) -> Fmi2Status {
+    let (unknowns, n_unknowns, knowns, n_knowns, dv_known, dv_unknown) = arguments;
     let lists = ((unknowns, n_unknowns), (knowns, n_knowns));
     let (seed, sensitivity) = ((dv_known, n_knowns), (dv_unknown, n_unknowns));
     if let Some(status) = unsafe { current_column::<Logger2>(c, MASK_DIRECTIONAL_DERIVATIVE, lists, seed, sensitivity) }

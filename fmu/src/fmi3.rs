@@ -563,61 +563,71 @@ fn binary(instance: Fmi3Instance, function: &str, mask: u32, vr: *const u32, nvr
     })
 }
 
-#[no_mangle]
-#[allow(clippy::too_many_arguments)] // the standard's signature
-pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
-    instance: Fmi3Instance,
-    unknowns: *const u32,
-    n_unknowns: usize,
-    knowns: *const u32,
-    n_knowns: usize,
-    seed: *const f64,
-    n_seed: usize,
-    sensitivity: *mut f64,
-    n_sensitivity: usize,
-) -> Fmi3Status {
-    // With AVX where the CPU has it: a column is then scaled by 32-byte moves.
-    #[cfg(target_arch = "x86_64")]
-    if unsafe { runs_avx::<Logger3>(instance) } {
-        // SAFETY: the CPU has AVX.
-        return unsafe {
-            directional_derivative_avx(
-                instance,
-                unknowns,
-                n_unknowns,
-                knowns,
-                n_knowns,
-                seed,
-                n_seed,
-                sensitivity,
-                n_sensitivity,
-            )
-        };
-    }
-    let arguments = (unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity);
-    unsafe { directional_derivative(instance, arguments) }
-}
-
 /// The arguments of a derivative call after the instance.
 type DerivativeArguments = (*const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize);
 
-/// C's calling convention, as the exported function's: the call to it is then a jump.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-#[allow(clippy::too_many_arguments)] // the standard's signature
-unsafe extern "C" fn directional_derivative_avx(
-    instance: Fmi3Instance,
-    unknowns: *const u32,
-    n_unknowns: usize,
-    knowns: *const u32,
-    n_knowns: usize,
-    seed: *const f64,
-    n_seed: usize,
-    sensitivity: *mut f64,
-    n_sensitivity: usize,
-) -> Fmi3Status {
-    let arguments = (unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity);
-    unsafe { directional_derivative(instance, arguments) }
+/// `extern "C"` functions with the signature of FMI 3's derivative calls, each handing the
+/// arguments after the instance, as one tuple, to its body. C's calling convention for all, so
+/// that a call from one to another with the same arguments is a jump.
+macro_rules! with_derivative_signature {
+    ($($(#[$attribute:meta])* $visibility:vis fn $name:ident($instance:ident, $arguments:ident) $body:block)*) => {$(
+        $(#[$attribute])*
+        #[allow(clippy::too_many_arguments)] // the standard's signature
+        $visibility unsafe extern "C" fn $name(
+            $instance: Fmi3Instance,
+            unknowns: *const u32,
+            n_unknowns: usize,
+            knowns: *const u32,
+            n_knowns: usize,
+            seed: *const f64,
+            n_seed: usize,
+            sensitivity: *mut f64,
+            n_sensitivity: usize,
+        ) -> Fmi3Status {
+            let $arguments: DerivativeArguments =
+                (unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity);
+            $body
+        }
+    )*};
+}
+
+/// Calls one of [`with_derivative_signature`]'s functions with the tuple spread out again.
+macro_rules! spread {
+    ($function:ident($instance:expr, $arguments:expr)) => {{
+        let (unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity) = $arguments;
+        $function($instance, unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity)
+    }};
+}
+
+with_derivative_signature! {
+    #[no_mangle]
+    pub fn fmi3GetDirectionalDerivative(instance, arguments) {
+        // With AVX where the CPU has it: a column is then scaled by 32-byte moves.
+        #[cfg(target_arch = "x86_64")]
+        if unsafe { runs_avx::<Logger3>(instance) } {
+            // SAFETY: the CPU has AVX.
+            return unsafe { spread!(directional_derivative_avx(instance, arguments)) };
+        }
+        unsafe { directional_derivative(instance, arguments) }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn directional_derivative_avx(instance, arguments) {
+        unsafe { directional_derivative(instance, arguments) }
+    }
+
+    /// `fmi3GetDirectionalDerivative`, every argument checked. Out of line, so that the short
+    /// path saves no registers for it.
+    #[inline(never)]
+    fn checked_directional_derivative(instance, arguments) {
+        unsafe { checked_derivative("fmi3GetDirectionalDerivative", false, instance, arguments) }
+    }
+
+    #[no_mangle]
+    pub fn fmi3GetAdjointDerivative(instance, arguments) {
+        unsafe { checked_derivative("fmi3GetAdjointDerivative", true, instance, arguments) }
+    }
 }
 
 /// A column of the outputs' Jacobian by the short path; any other call checked.
@@ -630,55 +640,7 @@ unsafe fn directional_derivative(instance: Fmi3Instance, arguments: DerivativeAr
     } {
         return status;
     }
-    unsafe {
-        checked_directional_derivative(
-            instance,
-            unknowns,
-            n_unknowns,
-            knowns,
-            n_knowns,
-            seed,
-            n_seed,
-            sensitivity,
-            n_sensitivity,
-        )
-    }
-}
-
-/// `fmi3GetDirectionalDerivative`, every argument checked. Out of line, so that the short path
-/// saves no registers for it, and in C's calling convention, so that the call is a jump.
-#[inline(never)]
-#[allow(clippy::too_many_arguments)] // the standard's signature
-unsafe extern "C" fn checked_directional_derivative(
-    instance: Fmi3Instance,
-    unknowns: *const u32,
-    n_unknowns: usize,
-    knowns: *const u32,
-    n_knowns: usize,
-    seed: *const f64,
-    n_seed: usize,
-    sensitivity: *mut f64,
-    n_sensitivity: usize,
-) -> Fmi3Status {
-    let arguments = (unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity);
-    unsafe { checked_derivative("fmi3GetDirectionalDerivative", false, instance, arguments) }
-}
-
-#[no_mangle]
-#[allow(clippy::too_many_arguments)] // the standard's signature
-pub unsafe extern "C" fn fmi3GetAdjointDerivative(
-    instance: Fmi3Instance,
-    unknowns: *const u32,
-    n_unknowns: usize,
-    knowns: *const u32,
-    n_knowns: usize,
-    seed: *const f64,
-    n_seed: usize,
-    sensitivity: *mut f64,
-    n_sensitivity: usize,
-) -> Fmi3Status {
-    let arguments = (unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity);
-    unsafe { checked_derivative("fmi3GetAdjointDerivative", true, instance, arguments) }
+    unsafe { spread!(checked_directional_derivative(instance, arguments)) }
 }
 
 /// A directional (or, with `adjoint`, adjoint) derivative, every argument checked.

@@ -43,7 +43,7 @@ impl Api for Fmi2Baseline {
     }
     fn derivative(&mut self, unknowns: &[u32], known: u32, seed: f64, out: &mut [f64]) -> i32 {
         let (n, out) = (unknowns.len(), out.as_mut_ptr());
-        unsafe { crate::fmi2::directional_derivative(self.0, unknowns.as_ptr(), n, &known, 1, &seed, out) }
+        unsafe { crate::fmi2::directional_derivative(self.0, (unknowns.as_ptr(), n, &known, 1, &seed, out)) }
     }
 }
 
