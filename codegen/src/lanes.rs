@@ -47,10 +47,25 @@ pub struct Pairing {
     pub in_several_pairs: HashSet<Expr>,
 }
 
+/// Per matched pair of chains, the pairs their results can share.
+type Gains = HashMap<(usize, usize), HashSet<usize>>;
+
 struct Matcher<'g> {
     graph: &'g Graph,
     memo: HashMap<(Expr, Expr), Option<Operand>>,
     pairs: Vec<LanePair>,
+    /// While the sums over the chains are matched: what new pairs may be made of.
+    sums: Option<SumsMode>,
+}
+
+/// The sums over the chains pair only their own nodes, reading the chains' values out of the
+/// pairs the chains already have: pairing a sum of lane 0's chains with one of lane 1's in
+/// another order would pair the chains of other matched pairs.
+struct SumsMode {
+    /// The sums' nodes that no chain result reaches.
+    nodes: HashSet<Expr>,
+    /// The chains' pairs.
+    used: HashSet<usize>,
 }
 
 impl Matcher<'_> {
@@ -64,6 +79,16 @@ impl Matcher<'_> {
         }
         if self.same_input_of_two_chains(a, b) {
             return Some(Operand::Inputs(a, b));
+        }
+        if let Some(mode) = &self.sums {
+            let known = self.memo.get(&(a, b)).copied().flatten();
+            if let Some(Operand::Pair(id)) = known.filter(|o| matches!(o, Operand::Pair(id) if mode.used.contains(id)))
+            {
+                return Some(Operand::Pair(id));
+            }
+            if !(mode.nodes.contains(&a) && mode.nodes.contains(&b)) {
+                return None;
+            }
         }
         if let Some(&known) = self.memo.get(&(a, b)) {
             return known;
@@ -188,12 +213,22 @@ pub fn pair_equations_with(
         .zip(extra)
         .map(|(own, extra)| own.into_iter().chain(extra.iter().copied()).collect())
         .collect();
-    let mut matcher = Matcher { graph: &eq.graph, memo: HashMap::new(), pairs: Vec::new() };
-    let gains: HashMap<(usize, usize), HashSet<usize>> =
-        matching.iter().map(|&(i, j)| ((i, j), matcher.shared(&results[i], &results[j]))).collect();
+    let mut matcher = Matcher { graph: &eq.graph, memo: HashMap::new(), pairs: Vec::new(), sums: None };
+    let gains: Gains = matching.iter().map(|&(i, j)| ((i, j), matcher.shared(&results[i], &results[j]))).collect();
     let sums: Vec<(Expr, Expr)> = eq.lane_sums.iter().chain(extra_sums).copied().collect();
-    let summed = matcher.shared_sums(&sums);
+    let summed = matcher.shared_sums(&sums, &results, (matching, &gains));
     matcher.pairing(matching.to_vec(), &gains, summed)
+}
+
+/// The quads of the derivatives' `pairing` (see [`pair_pairs`]), over the chains' results and
+/// their derivatives' (`extra`) as [`pair_equations_with`] pairs them.
+pub fn quad_equations_with(eq: &Equations, extra: &[Vec<Expr>], pairing: &Pairing) -> Quads {
+    let results: Vec<Vec<Expr>> = chain_results(eq)
+        .into_iter()
+        .zip(extra)
+        .map(|(own, extra)| own.into_iter().chain(extra.iter().copied()).collect())
+        .collect();
+    pair_pairs(&eq.graph, pairing, &results)
 }
 
 /// Pairs the chains whose `results` (one list per chain, same order) match best, and finds the
@@ -205,7 +240,7 @@ pub fn pair_chains(graph: &Graph, results: &[Vec<Expr>]) -> Pairing {
 /// [`pair_chains`], and the operations of `lane_sums` (sums over the chains of each lane, lane 0
 /// and lane 1) that two lanes can compute.
 fn pair_chains_and_sums(graph: &Graph, results: &[Vec<Expr>], lane_sums: &[(Expr, Expr)]) -> Pairing {
-    let mut matcher = Matcher { graph, memo: HashMap::new(), pairs: Vec::new() };
+    let mut matcher = Matcher { graph, memo: HashMap::new(), pairs: Vec::new(), sums: None };
     let n = results.len();
     let mut gains = HashMap::new();
     for i in 0..n {
@@ -214,7 +249,7 @@ fn pair_chains_and_sums(graph: &Graph, results: &[Vec<Expr>], lane_sums: &[(Expr
         }
     }
     let matching = best_matching(&(0..n).collect::<Vec<_>>(), &|i, j| gains[&(i, j)].len()).1;
-    let summed = matcher.shared_sums(lane_sums);
+    let summed = matcher.shared_sums(lane_sums, results, (&matching, &gains));
     matcher.pairing(matching, &gains, summed)
 }
 
@@ -228,20 +263,29 @@ impl Matcher<'_> {
         used
     }
 
-    /// The pairs the lanes' sums over the chains can share.
-    fn shared_sums(&mut self, lane_sums: &[(Expr, Expr)]) -> HashSet<usize> {
+    /// The pairs the lanes' sums over the chains can share, the chains' `results` paired by
+    /// `matching` with their `gains` (see [`SumsMode`]).
+    fn shared_sums(
+        &mut self,
+        lane_sums: &[(Expr, Expr)],
+        results: &[Vec<Expr>],
+        (matching, gains): (&[(usize, usize)], &Gains),
+    ) -> HashSet<usize> {
         let (lows, highs): (Vec<Expr>, Vec<Expr>) = lane_sums.iter().copied().unzip();
-        self.shared(&lows, &highs)
+        let sums: Vec<Expr> = lows.iter().chain(&highs).copied().collect();
+        let chains: Vec<Expr> = results.iter().flatten().copied().collect();
+        let below: HashSet<Expr> = self.graph.reachable(&chains).into_iter().collect();
+        let nodes = self.graph.reachable(&sums).into_iter().filter(|e| !below.contains(e)).collect();
+        let used = matching.iter().flat_map(|pair| gains[pair].iter().copied()).collect();
+        self.sums = Some(SumsMode { nodes, used });
+        let shared = self.shared(&lows, &highs);
+        self.sums = None;
+        shared
     }
 
     /// The pairing of the chains as `matching` pairs them, from each pair's `gains`, with the
     /// pairs of the lanes' sums.
-    fn pairing(
-        self,
-        matching: Vec<(usize, usize)>,
-        gains: &HashMap<(usize, usize), HashSet<usize>>,
-        summed: HashSet<usize>,
-    ) -> Pairing {
+    fn pairing(self, matching: Vec<(usize, usize)>, gains: &Gains, summed: HashSet<usize>) -> Pairing {
         let mut used = summed;
         for pair in &matching {
             used.extend(&gains[pair]);
@@ -281,4 +325,194 @@ fn best_matching(items: &[usize], gain: &dyn Fn(usize, usize) -> usize) -> (usiz
         }
     }
     best
+}
+
+/// An operand of a four-lane operation that is not another quad: four scalars, each a node or
+/// a constant (lanes 0 and 1 of the low pair's operand, then the high pair's).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Lane {
+    Node(Expr),
+    Constant(f64),
+}
+
+/// An operand of a four-lane operation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum QuadOperand {
+    /// Another quad.
+    Quad(usize),
+    /// Four scalars put together (a splat where they are one node).
+    Lanes([Lane; 4]),
+}
+
+/// Two pairs computed together: `pairs[0]` in lanes 0 and 1, `pairs[1]` in lanes 2 and 3, the
+/// same operation (the low pair's) on `operands`.
+#[derive(Clone, Debug)]
+pub struct QuadPair {
+    pub pairs: [usize; 2],
+    pub operands: Vec<QuadOperand>,
+}
+
+/// Which pairs are computed four lanes at a time: of two matched pairs of chains whose shapes
+/// agree (the wind-tunnel rig's chains 2, 3, 5 and 6), each pair of isomorphic pair operations.
+#[derive(Default)]
+pub struct Quads {
+    /// Children before parents.
+    pub quads: Vec<QuadPair>,
+    /// The quad and half (0 low, 1 high) that computes a pair.
+    pub owner: HashMap<usize, (usize, usize)>,
+}
+
+impl Quads {
+    pub fn is_empty(&self) -> bool {
+        self.quads.is_empty()
+    }
+}
+
+struct QuadMatcher<'a> {
+    graph: &'a Graph,
+    pairing: &'a Pairing,
+    memo: HashMap<(usize, usize), Option<usize>>,
+    quads: Vec<QuadPair>,
+}
+
+impl QuadMatcher<'_> {
+    /// The quad of pairs `a` (low) and `b` (high), if their operations agree all the way down
+    /// to operands that are quads or scalars.
+    fn quad(&mut self, a: usize, b: usize) -> Option<usize> {
+        if let Some(&known) = self.memo.get(&(a, b)) {
+            return known;
+        }
+        let (pa, pb) = (&self.pairing.pairs[a], &self.pairing.pairs[b]);
+        let several = |p: &LanePair| p.lanes.iter().any(|e| self.pairing.in_several_pairs.contains(e));
+        let (na, nb) = (self.graph.node(pa.lanes[0]), self.graph.node(pb.lanes[0]));
+        let operands = if several(pa) || several(pb) || !same_operation(na, nb) {
+            None
+        } else {
+            let (oa, ob) = (pa.operands.clone(), pb.operands.clone());
+            let direct = self.operands(&oa, &ob);
+            match (direct, na) {
+                (None, Node::Add(..) | Node::Mul(..)) => self.operands(&oa, &[ob[1], ob[0]]),
+                (direct, _) => direct,
+            }
+        };
+        let result = operands.map(|operands| {
+            self.quads.push(QuadPair { pairs: [a, b], operands });
+            self.quads.len() - 1
+        });
+        self.memo.insert((a, b), result);
+        result
+    }
+
+    fn operands(&mut self, a: &[Operand], b: &[Operand]) -> Option<Vec<QuadOperand>> {
+        a.iter().zip(b).map(|(&x, &y)| self.operand(x, y)).collect()
+    }
+
+    fn operand(&mut self, a: Operand, b: Operand) -> Option<QuadOperand> {
+        let lanes = |o: Operand| -> Option<[Lane; 2]> {
+            match o {
+                Operand::Shared(e) => Some([Lane::Node(e); 2]),
+                Operand::Constants(x, y) => Some([Lane::Constant(x), Lane::Constant(y)]),
+                Operand::Inputs(x, y) => Some([Lane::Node(x), Lane::Node(y)]),
+                Operand::Pair(_) => None,
+            }
+        };
+        match (a, b) {
+            (Operand::Pair(x), Operand::Pair(y)) => self.quad(x, y).map(QuadOperand::Quad),
+            _ => {
+                let (low, high) = (lanes(a)?, lanes(b)?);
+                Some(QuadOperand::Lanes([low[0], low[1], high[0], high[1]]))
+            }
+        }
+    }
+
+    /// The quads that quading `a` with `b` needs; where the two differ somewhere below, the
+    /// quads below that still match.
+    fn collect(&mut self, a: usize, b: usize, used: &mut HashSet<usize>, seen: &mut HashSet<(usize, usize)>) {
+        if !seen.insert((a, b)) {
+            return;
+        }
+        if let Some(q) = self.quad(a, b) {
+            self.mark(q, used);
+            return;
+        }
+        let (pa, pb) = (&self.pairing.pairs[a], &self.pairing.pairs[b]);
+        if !same_operation(self.graph.node(pa.lanes[0]), self.graph.node(pb.lanes[0])) {
+            return;
+        }
+        let children: Vec<(usize, usize)> = pa
+            .operands
+            .iter()
+            .zip(&pb.operands)
+            .filter_map(|(x, y)| match (*x, *y) {
+                (Operand::Pair(x), Operand::Pair(y)) => Some((x, y)),
+                _ => None,
+            })
+            .collect();
+        for (x, y) in children {
+            self.collect(x, y, used, seen);
+        }
+    }
+
+    fn mark(&self, id: usize, used: &mut HashSet<usize>) {
+        if used.insert(id) {
+            for operand in &self.quads[id].operands {
+                if let QuadOperand::Quad(child) = *operand {
+                    self.mark(child, used);
+                }
+            }
+        }
+    }
+}
+
+/// The quads of `pairing` for two of its matched pairs of chains, those (of every two) whose
+/// `results` (one list per chain, the same order) give the most: the pairs of the low matched
+/// pair in lanes 0 and 1, the high one's in 2 and 3.
+pub fn pair_pairs(graph: &Graph, pairing: &Pairing, results: &[Vec<Expr>]) -> Quads {
+    let m = &pairing.matching;
+    let mut best: Option<(Vec<QuadPair>, HashSet<usize>)> = None;
+    for (i, j) in (0..m.len()).flat_map(|i| (i + 1..m.len()).map(move |j| (i, j))) {
+        let mut matcher = QuadMatcher { graph, pairing, memo: HashMap::new(), quads: Vec::new() };
+        let (mut used, mut seen) = (HashSet::new(), HashSet::new());
+        let ((a, b), (c, d)) = (m[i], m[j]);
+        let pair_of = |x: Expr, y: Expr| {
+            let pair = pairing.owner.get(&x).map(|&(p, _)| p);
+            pair.filter(|&p| pairing.used.contains(&p) && pairing.pairs[p].lanes == [x, y])
+        };
+        let rows = results[a].iter().zip(&results[b]).zip(results[c].iter().zip(&results[d]));
+        for ((&ea, &eb), (&ec, &ed)) in rows {
+            if let (Some(low), Some(high)) = (pair_of(ea, eb), pair_of(ec, ed)) {
+                matcher.collect(low, high, &mut used, &mut seen);
+            }
+        }
+        if best.as_ref().is_none_or(|(_, u)| used.len() > u.len()) {
+            best = Some((matcher.quads, used));
+        }
+    }
+    let Some((all, used)) = best else { return Quads::default() };
+    // Renumbered: the used ones only, children before parents as found.
+    let mut ids: Vec<usize> = used.into_iter().collect();
+    ids.sort_unstable();
+    let renumber: HashMap<usize, usize> = ids.iter().enumerate().map(|(new, &old)| (old, new)).collect();
+    let quads: Vec<QuadPair> = ids
+        .iter()
+        .map(|&id| {
+            let q = &all[id];
+            let operands = q
+                .operands
+                .iter()
+                .map(|o| match *o {
+                    QuadOperand::Quad(child) => QuadOperand::Quad(renumber[&child]),
+                    lanes => lanes,
+                })
+                .collect();
+            QuadPair { pairs: q.pairs, operands }
+        })
+        .collect();
+    let mut owner = HashMap::new();
+    for (id, q) in quads.iter().enumerate() {
+        for (half, &pair) in q.pairs.iter().enumerate() {
+            owner.entry(pair).or_insert((id, half));
+        }
+    }
+    Quads { quads, owner }
 }

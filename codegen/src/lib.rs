@@ -42,28 +42,55 @@ impl Default for Options {
     }
 }
 
-/// The equations to emit and their pairs. With every number folded in, chains whose numbers
-/// differ in where they are zero differ in shape and pair only in part; then the equations are
-/// derived again with lane constants where the matched chains' numbers differ, and the cheaper
-/// of the two is kept (fewer flops left scalar plus paired operations).
-fn equations_for_lanes(rig: &Rig) -> (lagrange::Equations, lanes::Pairing) {
-    // Derived again with the sums over the chains in the matching's order, for two lanes.
-    let matching = lanes::pair_equations(&lagrange::derive(rig)).matching;
-    let folded = lagrange::derive_summed_for(rig, &matching);
-    let folded_pairs = lanes::pair_equations(&folded);
-    if folded_pairs.pairs_every_result(&folded) {
-        return (folded, folded_pairs);
+/// The equations to emit with their derivatives, and the pairs and quads of both.
+struct Lanes {
+    equations: lagrange::Equations,
+    pairing: lanes::Pairing,
+    derivatives: lagrange::InputDerivatives,
+    derivative_pairing: lanes::Pairing,
+    derivative_quads: lanes::Quads,
+}
+
+impl Lanes {
+    /// `equations`' derivatives, and the pairs and quads of both.
+    fn of(mut equations: lagrange::Equations) -> Lanes {
+        let pairing = lanes::pair_equations(&equations);
+        let derivatives = lagrange::InputDerivatives::of(&mut equations);
+        // The derivatives' own pairs, for the chains as the equations pair them.
+        let sums = (&derivatives.chain_results[..], &derivatives.lane_sums[..]);
+        let derivative_pairing = lanes::pair_equations_with(&equations, sums, &pairing.matching);
+        let derivative_quads = lanes::quad_equations_with(&equations, &derivatives.chain_results, &derivative_pairing);
+        Lanes { equations, pairing, derivatives, derivative_pairing, derivative_quads }
     }
-    let uniform = lagrange::derive_for_lanes(rig, &folded_pairs.matching);
-    let uniform_pairs = lanes::pair_equations(&uniform);
-    let cost = |eq: &lagrange::Equations, pairing: &lanes::Pairing| {
-        let lanes = report::LaneCounts::of(&eq.graph, pairing);
-        (report::OpCounts::of(&eq.graph, &eq.results()).flops() + lanes.operations).saturating_sub(lanes.flops)
-    };
-    if cost(&uniform, &uniform_pairs) < cost(&folded, &folded_pairs) {
-        (uniform, uniform_pairs)
+
+    /// Operations left: `evaluate`'s flops not paired plus its paired operations, and the same
+    /// for the derivatives less one for each quad (two paired operations in one).
+    fn cost(&self) -> usize {
+        let graph = &self.equations.graph;
+        let left = |roots: &[expr::Expr], pairing: &lanes::Pairing| {
+            let lanes = report::LaneCounts::of(graph, pairing);
+            (report::OpCounts::of(graph, roots).flops() + lanes.operations).saturating_sub(lanes.flops)
+        };
+        let roots = self.equations.results();
+        let all: Vec<expr::Expr> = roots.iter().copied().chain(self.derivatives.roots()).collect();
+        (left(&roots, &self.pairing) + left(&all, &self.derivative_pairing))
+            .saturating_sub(self.derivative_quads.quads.len())
+    }
+}
+
+/// The equations to emit, their derivatives and their pairs and quads. With every number
+/// folded in, chains whose numbers differ in where they are zero differ in shape and pair (or
+/// quad) only in part; so the equations are derived again with lane constants where the
+/// matched chains' numbers differ, and the cheaper of the two is kept (see [`Lanes::cost`]).
+/// Both sum over the chains lane by lane of the matching.
+fn equations_for_lanes(rig: &Rig) -> Lanes {
+    let matching = lanes::pair_equations(&lagrange::derive(rig)).matching;
+    let folded = Lanes::of(lagrange::derive_summed_for(rig, &matching));
+    let uniform = Lanes::of(lagrange::derive_for_lanes(rig, &folded.pairing.matching));
+    if uniform.cost() < folded.cost() {
+        uniform
     } else {
-        (folded, folded_pairs)
+        folded
     }
 }
 
@@ -75,20 +102,22 @@ pub fn generate(rig: &Rig, source: &str) -> Generated {
 /// [`generate`] with explicit options.
 pub fn generate_with(rig: &Rig, source: &str, options: Options) -> Generated {
     let start = Instant::now();
-    let (mut equations, pairing) = equations_for_lanes(rig);
-    let pairing = if options.pair_chains { pairing } else { lanes::Pairing::default() };
-    let derivatives = lagrange::InputDerivatives::of(&mut equations);
-    // The derivatives' own pairs, for the chains as the equations pair them.
-    let derivative_pairing =
-        lanes::pair_equations_with(&equations, (&derivatives.chain_results, &derivatives.lane_sums), &pairing.matching);
+    let chosen = equations_for_lanes(rig);
+    let Lanes { equations, derivatives, .. } = &chosen;
+    let (none, no_quads) = (lanes::Pairing::default(), lanes::Quads::default());
+    let (pairing, derivative_pairing, derivative_quads) = if options.pair_chains {
+        (&chosen.pairing, &chosen.derivative_pairing, &chosen.derivative_quads)
+    } else {
+        (&none, &none, &no_quads)
+    };
     let mut elastic = elastic::derive_elastic(rig);
     let elastic_partials = elastic::ElasticPartials::of(&mut elastic);
     let code = emit::emit(
         rig,
-        &equations,
-        (&derivatives, &derivative_pairing),
+        equations,
+        (derivatives, derivative_pairing, derivative_quads),
         (&elastic, &elastic_partials),
-        &pairing,
+        pairing,
         source,
     );
     let graph = &equations.graph;
@@ -98,7 +127,7 @@ pub fn generate_with(rig: &Rig, source: &str, options: Options) -> Generated {
         rig: rig.name.clone(),
         evaluate: report::OpCounts::of(graph, &roots),
         derivatives: report::OpCounts::of(graph, &roots.iter().copied().chain(derivatives.roots()).collect::<Vec<_>>()),
-        derivative_lanes: report::LaneCounts::of(graph, &derivative_pairing),
+        derivative_lanes: report::LaneCounts::of(graph, derivative_pairing),
         positions: report::OpCounts::of(graph, &positions),
         elastic: report::OpCounts::of(&elastic.graph, &elastic.first_stage()),
         elastic_forces: report::OpCounts::of(
@@ -110,7 +139,7 @@ pub fn generate_with(rig: &Rig, source: &str, options: Options) -> Generated {
         } else {
             report::LaneCounts::default()
         },
-        lanes: report::LaneCounts::of(graph, &pairing),
+        lanes: report::LaneCounts::of(graph, pairing),
         graph_nodes: graph.len(),
         lines: code.lines().count(),
         generation_seconds: start.elapsed().as_secs_f64(),

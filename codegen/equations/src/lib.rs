@@ -28,9 +28,11 @@ macro_rules! generated_module {
         )]
         $vis mod $module {
             use $crate::kernel::{
-                avx, sin_cos, solve_symmetric, Derivatives, ElasticDerivatives, ElasticPartials, ElasticSolution, Pair, PoseError,
-                SliderMotion, Solution, SolutionWithInverse,
+                avx, sin_cos, solve_symmetric, Derivatives, ElasticDerivatives, ElasticPartials, ElasticSolution, Pair, PairOfPairs,
+                PoseError, Quad, SliderMotion, Solution, SolutionWithInverse,
             };
+            #[cfg(target_arch = "x86_64")]
+            use $crate::kernel::AvxQuad;
             include!(concat!(env!("OUT_DIR"), "/", $file));
         }
     };

@@ -7,12 +7,16 @@
 pub mod condition;
 mod derivatives;
 mod pair;
+mod quad;
 mod solve;
 mod symmetric;
 mod trig;
 
 pub use derivatives::{Derivatives, ElasticDerivatives, ElasticPartials};
 pub use pair::Pair;
+#[cfg(target_arch = "x86_64")]
+pub use quad::AvxQuad;
+pub use quad::{PairOfPairs, Quad};
 pub use solve::{solve_transposed, Real};
 pub use symmetric::{solve_symmetric, SymmetricFactor};
 pub use trig::sin_cos;

@@ -10,7 +10,7 @@ mod lanes {
 
     /// Two f64 lanes in one SSE2 register.
     #[derive(Clone, Copy)]
-    pub struct Lanes(__m128d);
+    pub struct Lanes(pub(super) __m128d);
 
     // SAFETY (every `unsafe` below): SSE2 is enabled (cfg above); the intrinsics only compute.
     impl Lanes {
@@ -119,6 +119,15 @@ mod lanes {
 /// Two f64 lanes: lane 0 (`low`) and lane 1 (`high`).
 #[derive(Clone, Copy)]
 pub struct Pair(lanes::Lanes);
+
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+impl Pair {
+    /// The pair in an SSE2 register (half of a quad's AVX one).
+    #[inline(always)]
+    pub(crate) fn from_register(register: core::arch::x86_64::__m128d) -> Pair {
+        Pair(lanes::Lanes(register))
+    }
+}
 
 impl Pair {
     #[inline(always)]

@@ -43,7 +43,8 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
     for e in eq.inputs.q_ddot {
         first_sources.remove(&e);
     }
-    let emitter = Emitter { graph, sources: first_sources, labels, names, guards, pairing: &pairing };
+    let no_quads = crate::lanes::Quads::default();
+    let emitter = Emitter { graph, sources: first_sources, labels, names, guards, pairing: &pairing, quads: &no_quads };
 
     let first = eq.first_stage();
     let evaluate = emitter.dispatched_function(

@@ -11,7 +11,7 @@ use quote::{format_ident, quote};
 
 use super::guards::Guard;
 use crate::expr::{Expr, Graph, Node};
-use crate::lanes::{LanePair, Operand, Pairing};
+use crate::lanes::{Lane, LanePair, Operand, Pairing, QuadOperand, Quads};
 
 /// A number as a literal token, its sign outside.
 pub fn literal(value: f64) -> TokenStream {
@@ -30,12 +30,17 @@ pub fn literal(value: f64) -> TokenStream {
 pub struct Body<'a> {
     graph: &'a Graph,
     pairing: &'a Pairing,
+    /// Pairs computed two at a time as quads (`quad`, a value of the generic `Q`, makes their
+    /// operands).
+    quads: &'a Quads,
     names: &'a HashMap<Expr, Ident>,
     /// Nodes that need both sin and cos of their angle, for one `sin_cos` call.
     sin_and_cos: HashSet<Expr>,
     idents: HashMap<Expr, Ident>,
     pair_idents: HashMap<usize, Ident>,
+    quad_idents: HashMap<usize, Ident>,
     splats: HashMap<Expr, Ident>,
+    quad_splats: HashMap<Expr, Ident>,
     /// Where to write each stored root as soon as it has a value (see [`Body::store`]).
     places: HashMap<Expr, Vec<TokenStream>>,
     pub tokens: TokenStream,
@@ -51,7 +56,7 @@ impl<'a> Body<'a> {
         (roots, stores): (&[Expr], &[(Expr, TokenStream)]),
         names: &'a HashMap<Expr, Ident>,
         guards: &[Guard],
-        pairing: &'a Pairing,
+        (pairing, quads): (&'a Pairing, &'a Quads),
     ) -> Body<'a> {
         let needed = graph.reachable(roots);
         let is_needed = |e: Option<Expr>| e.is_some_and(|e| needed.binary_search(&e).is_ok());
@@ -65,11 +70,14 @@ impl<'a> Body<'a> {
         let mut body = Body {
             graph,
             pairing,
+            quads,
             names,
             sin_and_cos,
             idents: HashMap::new(),
             pair_idents: HashMap::new(),
+            quad_idents: HashMap::new(),
             splats: HashMap::new(),
+            quad_splats: HashMap::new(),
             places: HashMap::new(),
             tokens: TokenStream::new(),
         };
@@ -97,8 +105,12 @@ impl<'a> Body<'a> {
         for e in needed {
             body.ensure(e);
         }
-        // Constants, and nodes read out of a pair no consumer picked.
+        // Constants, and nodes of a pair (or quad) no consumer picked: the pair writes its
+        // lanes' places when it is emitted.
         for (e, _) in stores {
+            if let (true, Some(&(pair, _))) = (body.places.contains_key(e), pairing.owner.get(e)) {
+                body.pair(pair);
+            }
             if body.places.contains_key(e) {
                 let value = body.scalar(*e);
                 body.store(*e, value);
@@ -136,8 +148,11 @@ impl<'a> Body<'a> {
     fn ensure(&mut self, e: Expr) {
         match self.pairing.owner.get(&e) {
             Some(&(pair, _)) => {
-                // A node in several pairs waits for a consumer to pick its pair.
-                if !self.pairing.pairs[pair].lanes.iter().any(|e| self.pairing.in_several_pairs.contains(e)) {
+                if self.quads.owner.contains_key(&pair) {
+                    // A quad's pairs wait for a consumer (or a place), which picks the quad: a
+                    // node may be computed in another pair too.
+                } else if !self.pairing.pairs[pair].lanes.iter().any(|e| self.pairing.in_several_pairs.contains(e)) {
+                    // A node in several pairs waits for a consumer to pick its pair.
                     self.pair(pair);
                 }
             }
@@ -190,7 +205,8 @@ impl<'a> Body<'a> {
         quote!(#ident)
     }
 
-    /// The name of pair `id`, emitting it (operands first) if needed.
+    /// The name of pair `id`, emitting it (operands first) if needed: as a half of its quad if
+    /// it has one.
     fn pair(&mut self, id: usize) -> Ident {
         if let Some(ident) = self.pair_idents.get(&id) {
             return ident.clone();
@@ -200,6 +216,19 @@ impl<'a> Body<'a> {
             (Some(x), Some(y)) => format_ident!("{}_{}", x, y),
             _ => format_ident!("p{}_{}", a.index(), b.index()),
         };
+        if let Some(&(quad, half)) = self.quads.owner.get(&id) {
+            let quad = self.quad(quad);
+            // Emitting the quad reads out the pairs with places.
+            if let Some(ident) = self.pair_idents.get(&id) {
+                return ident.clone();
+            }
+            let read = if half == 0 { quote!(#quad.low()) } else { quote!(#quad.high()) };
+            self.tokens.extend(quote!(let #ident = #read;));
+            self.store(a, quote!(#ident.low()));
+            self.store(b, quote!(#ident.high()));
+            self.pair_idents.insert(id, ident.clone());
+            return ident;
+        }
         let operands: Vec<TokenStream> = operands
             .into_iter()
             .map(|o| match o {
@@ -226,6 +255,63 @@ impl<'a> Body<'a> {
         self.store(b, quote!(#ident.high()));
         self.pair_idents.insert(id, ident.clone());
         ident
+    }
+
+    /// The name of quad `id`, emitting it (operands first) if needed; its pairs' lanes that
+    /// have places are written at once.
+    fn quad(&mut self, id: usize) -> Ident {
+        if let Some(ident) = self.quad_idents.get(&id) {
+            return ident.clone();
+        }
+        let quad = self.quads.quads[id].clone();
+        let operands: Vec<TokenStream> = quad
+            .operands
+            .iter()
+            .map(|o| match *o {
+                QuadOperand::Quad(child) => {
+                    let child = self.quad(child);
+                    quote!(#child)
+                }
+                QuadOperand::Lanes(lanes) => self.quad_lanes(lanes),
+            })
+            .collect();
+        let [low, high] = quad.pairs;
+        let ident = format_ident!("q{}_{}", low, high);
+        let node = self.graph.node(self.pairing.pairs[low].lanes[0]);
+        let value = written(node, &operands);
+        self.tokens.extend(quote!(let #ident = #value;));
+        self.quad_idents.insert(id, ident.clone());
+        for pair in quad.pairs {
+            let lanes = self.pairing.pairs[pair].lanes;
+            if lanes.iter().any(|e| self.places.contains_key(e)) {
+                self.pair(pair);
+            }
+        }
+        ident
+    }
+
+    /// Four scalars as a quad: a splat, emitted once, where they are one node.
+    fn quad_lanes(&mut self, lanes: [Lane; 4]) -> TokenStream {
+        if let [Lane::Node(e), ..] = lanes {
+            if lanes.iter().all(|l| *l == Lane::Node(e)) && self.graph.known_value(e).is_none() {
+                if let Some(ident) = self.quad_splats.get(&e) {
+                    return quote!(#ident);
+                }
+                let scalar = self.scalar(e);
+                let ident = format_ident!("{}_four", scalar.to_string());
+                self.tokens.extend(quote!(let #ident = quad.splat(#scalar);));
+                self.quad_splats.insert(e, ident.clone());
+                return quote!(#ident);
+            }
+        }
+        let values: Vec<TokenStream> = lanes
+            .iter()
+            .map(|lane| match *lane {
+                Lane::Node(e) => self.scalar(e),
+                Lane::Constant(value) => literal(value),
+            })
+            .collect();
+        quote!(quad.four([#(#values),*]))
     }
 
     /// `e` in both lanes, emitted once.

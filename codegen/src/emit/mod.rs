@@ -20,7 +20,7 @@ use quote::{format_ident, quote, ToTokens};
 use crate::elastic::ElasticEquations;
 use crate::expr::{Expr, Graph};
 use crate::lagrange::{Equations, InputDerivatives};
-use crate::lanes::Pairing;
+use crate::lanes::{Pairing, Quads};
 use guards::{Guard, GuardKind};
 use lower::{literal, Body};
 
@@ -72,6 +72,8 @@ struct Emitter<'a> {
     names: HashMap<Expr, Ident>,
     guards: Vec<Guard>,
     pairing: &'a Pairing,
+    /// Of `pairing`'s pairs, those computed four lanes at a time (none, for most functions).
+    quads: &'a Quads,
 }
 
 impl Emitter<'_> {
@@ -144,6 +146,26 @@ impl Emitter<'_> {
         );
         let check = guards::finiteness_check_naming(&reads, quote!(#non_finite(#(#checked_arguments),*)));
         let doc = spec.doc;
+        // With quads, the body is generic over them: two pairs in the baseline build, one AVX
+        // register in the AVX build.
+        let (baseline_item, avx_call) = if self.quads.is_empty() {
+            (quote!(pub #baseline_signature #body), quote!(#baseline(#(#arguments),*)))
+        } else {
+            let generic = format_ident!("{name}_body");
+            let parameters = inputs.iter();
+            (
+                quote! {
+                    pub #baseline_signature {
+                        #generic(#(#arguments,)* PairOfPairs::maker())
+                    }
+
+                    #[inline(always)]
+                    fn #generic<Q: Quad>(#(#parameters,)* quad: Q) #output #body
+                },
+                // SAFETY: the CPU has AVX (this is its build).
+                quote!(#generic(#(#arguments,)* unsafe { AvxQuad::maker() })),
+            )
+        };
         // The dispatcher inlines into its callers, which then call a build directly; each
         // build holds the one copy of the body compiled for it. The check's search for the
         // input to name is cold, out of line.
@@ -174,7 +196,7 @@ impl Emitter<'_> {
 
             #[doc(hidden)]
             #[inline(always)]
-            pub #baseline_signature #body
+            #baseline_item
 
             #[inline(never)]
             #sse2_signature {
@@ -184,7 +206,7 @@ impl Emitter<'_> {
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx")]
             unsafe #avx_signature {
-                #baseline(#(#arguments),*)
+                #avx_call
             }
         }
     }
@@ -205,8 +227,14 @@ impl Emitter<'_> {
         spec: &FunctionSpec,
         tail: impl FnOnce(&mut Body) -> TokenStream,
     ) -> TokenStream {
-        let mut body =
-            Body::new(self.graph, &self.sources, (&spec.roots, &spec.stores), &self.names, &self.guards, self.pairing);
+        let mut body = Body::new(
+            self.graph,
+            &self.sources,
+            (&spec.roots, &spec.stores),
+            &self.names,
+            &self.guards,
+            (self.pairing, self.quads),
+        );
         let tail = tail(&mut body);
         let lets = &body.tokens;
         quote! {
@@ -250,7 +278,7 @@ fn named(names: &mut HashMap<Expr, Ident>, graph: &Graph, e: Expr, name: Ident) 
 pub fn emit(
     rig: &Rig,
     eq: &Equations,
-    (derivatives, derivative_pairing): (&InputDerivatives, &Pairing),
+    (derivatives, derivative_pairing, derivative_quads): (&InputDerivatives, &Pairing, &Quads),
     elastic: (&ElasticEquations, &crate::elastic::ElasticPartials),
     pairing: &Pairing,
     source: &str,
@@ -280,7 +308,8 @@ pub fn emit(
     }
     let (sources, labels) =
         input_sources(graph, eq.inputs.groups().map(|(key, symbols)| (argument(key).into_token_stream(), symbols)));
-    let emitter = Emitter { graph, sources, labels, names, guards, pairing };
+    let no_quads = Quads::default();
+    let emitter = Emitter { graph, sources, labels, names, guards, pairing, quads: &no_quads };
 
     let s: Vec<Expr> = eq.chains.iter().map(|c| c.s).collect();
     let s_dot: Vec<Expr> = eq.chains.iter().map(|c| c.s_dot).collect();
@@ -363,7 +392,7 @@ pub fn emit(
     );
 
     // With the derivatives' pairs: they pair the primal nodes as before, and more.
-    let emitter = Emitter { pairing: derivative_pairing, ..emitter };
+    let emitter = Emitter { pairing: derivative_pairing, quads: derivative_quads, ..emitter };
     // The results too, for a caller that needs both (an importer's first derivative after new
     // inputs): the same nodes as `evaluate`'s, so the same bits.
     let derivative_roots: Vec<Expr> = jacobian
