@@ -31,8 +31,9 @@ pub struct RigidModel {
     jacobian: [[f64; 6]; 6],
     condition_known: bool,
     inverse: Cache<InverseWithTheSolve>,
-    /// Whether `buffer` and `condition_gradient` hold the derivatives of the last valid
-    /// evaluation (they are computed when first asked for).
+    /// Whether `buffer` and `condition_gradient` hold the derivatives of the current inputs,
+    /// parameters and time (computed when first asked for): false from any change of those
+    /// until they are computed again.
     derivatives_known: bool,
     /// Where `evaluate_derivatives` writes (8 kB, kept, so that no Jacobian zeroes a buffer
     /// first), with the derivatives through the extrapolation: a column of an importer's
@@ -282,6 +283,7 @@ impl RigidModel {
     pub fn set_time(&mut self, time: f64) {
         self.values[rigid::TIME] = time;
         self.dirty = true;
+        self.derivatives_known = false;
     }
 
     /// The start time: the inputs are the motion at it.
@@ -439,7 +441,7 @@ impl RigidModel {
     /// Whether the derivatives kept are those of the current inputs and time.
     #[inline(always)]
     fn derivatives_current(&self) -> bool {
-        !self.dirty && self.reachable && self.derivatives_known
+        self.derivatives_known
     }
 
     /// ∂(every Real output, in [`ROWS`]' order)/∂`known` if `unknowns` lists those outputs in
@@ -448,8 +450,11 @@ impl RigidModel {
     #[inline(always)]
     pub fn current_column(&self, unknowns: &[u32], known: u32) -> Option<Column<'_>> {
         let unknowns: &[u32; 25] = unknowns.try_into().ok()?;
-        // Without a branch per reference, and without a call to bcmp.
-        let differences = unknowns.iter().zip(&EVERY_OUTPUT).fold(0, |d, (a, b)| d | (a ^ b));
+        // Without a branch per reference, and without a call to bcmp: as 64-bit words, which the
+        // AVX build compares 256 bits at a time.
+        let word = |refs: &[u32; 25], k: usize| u64::from(refs[2 * k]) | u64::from(refs[2 * k + 1]) << 32;
+        let differences = (0..12)
+            .fold(u64::from(unknowns[24] ^ EVERY_OUTPUT[24]), |d, k| d | (word(unknowns, k) ^ word(&EVERY_OUTPUT, k)));
         let u = usize::from(COLUMNS.of(known));
         // NONE is past the last column.
         if differences != 0 || !self.derivatives_current() || u >= 24 {
@@ -584,6 +589,7 @@ impl RigidModel {
     #[inline]
     pub fn set_reals(&mut self, refs: &[u32], values: &[f64], settable: Settable) -> Result<(), (u32, AccessError)> {
         self.dirty |= !refs.is_empty();
+        self.derivatives_known &= refs.is_empty();
         let time = self.time();
         super::write_reals(
             (&mut self.values, &Self::ACCESS, rigid::INPUTS),
@@ -904,6 +910,44 @@ mod tests {
         let error = model.derivative((&changed, &[0]), (&[1.0], &mut out), false, &mut None).unwrap_err();
         assert!(error.contains("`load_Fx` is not a Real output"), "{error}");
         assert!(out.iter().all(|&v| v == 7.0), "an error leaves the sensitivities alone");
+    }
+
+    /// A column of every output is read only while the derivatives are those of the current
+    /// inputs and time: model exchange's time set (the motion then extrapolated further), new
+    /// inputs, or inputs with no solution make them stale, and the column's call computes
+    /// them again (or fails), giving what a model that never computed them gives.
+    #[test]
+    fn a_current_column_is_never_one_of_a_time_or_inputs_since_replaced() {
+        let mut rng = SplitMix64::new(11);
+        let (first, second) = (random_motion(&rig(), &mut rng), random_motion(&rig(), &mut rng));
+        let known = rigid::INPUTS.start as u32 + 4;
+        let column = |model: &mut RigidModel| {
+            let mut out = vec![0.0; 25];
+            model.derivative((&EVERY_OUTPUT, &[known]), (&[1.0], &mut out), false, &mut None).map(|()| out)
+        };
+        // A model that never computed derivatives: the inputs set at `set`, read at `time`.
+        let fresh = |motion: &psu6_model::Motion, (set, time): (f64, f64)| {
+            let mut model = RigidModel::default();
+            model.set_time(set);
+            set_motion(&mut model, motion);
+            model.set_time(time);
+            column(&mut model).unwrap().iter().map(|d| d.to_bits()).collect::<Vec<_>>()
+        };
+        let mut model = at(&first, None);
+        column(&mut model).unwrap();
+        assert!(model.current_column(&EVERY_OUTPUT, known).is_some());
+        model.set_time(0.01);
+        assert!(model.current_column(&EVERY_OUTPUT, known).is_none(), "the time moved on");
+        let bits = column(&mut model).unwrap().iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits, fresh(&first, (0.0, 0.01)));
+        set_motion(&mut model, &second);
+        assert!(model.current_column(&EVERY_OUTPUT, known).is_none(), "new inputs");
+        let bits = column(&mut model).unwrap().iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits, fresh(&second, (0.01, 0.01)));
+        let mut far = second;
+        far.q[2] = 10.0;
+        set_motion(&mut model, &far);
+        assert!(column(&mut model).is_err() && model.current_column(&EVERY_OUTPUT, known).is_none());
     }
 
     /// A run of consecutive references reads and writes as each reference would on its own,
