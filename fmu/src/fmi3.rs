@@ -608,6 +608,12 @@ with_derivative_signature! {
             // SAFETY: the CPU has AVX.
             return unsafe { spread!(directional_derivative_avx(instance, arguments)) };
         }
+        unsafe { spread!(directional_derivative_baseline(instance, arguments)) }
+    }
+
+    /// Out of line as the AVX build, so that the call above saves no registers for it.
+    #[inline(never)]
+    fn directional_derivative_baseline(instance, arguments) {
         unsafe { directional_derivative(instance, arguments) }
     }
 

@@ -264,7 +264,9 @@ pub unsafe fn current_column<L: Logger>(
     if instance.state & mask == 0 || knowns.1 != 1 || seed.1 != 1 || sensitivity.1 != unknowns.1 {
         return None;
     }
-    if unknowns.0.is_null() || knowns.0.is_null() || seed.0.is_null() || sensitivity.0.is_null() {
+    // The smallest address is 0 if any is NULL: fewer instructions than a test of each.
+    let addresses = [unknowns.0.addr(), knowns.0.addr(), seed.0.addr(), sensitivity.0.addr()];
+    if addresses.into_iter().min() == Some(0) {
         return None;
     }
     // SAFETY: non-NULL, so of their lengths.

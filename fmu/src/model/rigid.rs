@@ -237,6 +237,22 @@ const COLUMNS: Places<{ rigid::SIGNALS + 1 }> = Places::new({
     columns
 });
 
+// A column is an input's reference less the first input's.
+const _: () = {
+    let mut vr = 0;
+    while vr < rigid::SIGNALS {
+        assert!(
+            COLUMNS.0[vr]
+                == if vr >= rigid::INPUTS.start && vr < rigid::INPUTS.start + 24 {
+                    (vr - rigid::INPUTS.start) as u8
+                } else {
+                    NONE
+                }
+        );
+        vr += 1;
+    }
+};
+
 /// The value references of [`ROWS`]' rows, in order: the unknowns of an importer's Jacobian.
 pub(crate) const EVERY_OUTPUT: [u32; 25] = {
     let mut refs = [0; 25];
@@ -455,8 +471,8 @@ impl RigidModel {
         let word = |refs: &[u32; 25], k: usize| u64::from(refs[2 * k]) | u64::from(refs[2 * k + 1]) << 32;
         let differences = (0..12)
             .fold(u64::from(unknowns[24] ^ EVERY_OUTPUT[24]), |d, k| d | (word(unknowns, k) ^ word(&EVERY_OUTPUT, k)));
-        let u = usize::from(COLUMNS.of(known));
-        // NONE is past the last column.
+        // The inputs' references follow each other, in the columns' order (asserted below).
+        let u = known.wrapping_sub(rigid::INPUTS.start as u32) as usize;
         if differences != 0 || !self.derivatives_current() || u >= 24 {
             return None;
         }
