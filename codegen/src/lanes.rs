@@ -183,13 +183,6 @@ fn chain_results(eq: &Equations) -> Vec<Vec<Expr>> {
         .collect()
 }
 
-impl Pairing {
-    /// Whether every chain result of `eq` is computed in a pair.
-    pub fn pairs_every_result(&self, eq: &Equations) -> bool {
-        chain_results(eq).iter().flatten().all(|e| self.owner.contains_key(e) || eq.graph.known_value(*e).is_some())
-    }
-}
-
 /// Whether `a` and `b` are one operation that a pair can compute: arithmetic of the same kind
 /// (and power). Leaves are operands, not operations; sin and cos have no two-lane form.
 fn same_operation(a: Node, b: Node) -> bool {
