@@ -478,24 +478,31 @@ fn through_extrapolation<const ROWS: usize>(columns: &mut [[f64; ROWS]], lead: f
     let (rate, acceleration) = rest.split_at_mut(6);
     for k in 0..6 {
         for r in 0..ROWS {
-            let (p, v) = (pose[k][r], rate[k][r]);
-            rate[k][r] += lead * p;
-            acceleration[k][r] += lead * (0.5 * lead * p + v);
+            extrapolate(pose[k][r], (&mut rate[k][r], &mut acceleration[k][r]), lead);
         }
     }
 }
 
 /// [`through_extrapolation`] of one output's derivatives by input (a table's row, not its
-/// columns), the same operations.
+/// columns).
 fn row_through_extrapolation(row: &mut [f64; 24], lead: f64) {
     if lead == 0.0 {
         return;
     }
+    let (pose, rest) = row.split_at_mut(6);
+    let (rate, acceleration) = rest.split_at_mut(6);
     for k in 0..6 {
-        let (p, v) = (row[k], row[6 + k]);
-        row[6 + k] += lead * p;
-        row[12 + k] += lead * (0.5 * lead * p + v);
+        extrapolate(pose[k], (&mut rate[k], &mut acceleration[k]), lead);
     }
+}
+
+/// One output's derivatives along a pose input and its rate and acceleration, through the
+/// extrapolation: ∂/∂q̇ gains τ·∂/∂q, ∂/∂q̈ gains τ·(½τ·∂/∂q + ∂/∂q̇), the rate's as computed.
+#[inline(always)]
+fn extrapolate(pose: f64, (rate, acceleration): (&mut f64, &mut f64), lead: f64) {
+    let computed_rate = *rate;
+    *rate += lead * pose;
+    *acceleration += lead * (0.5 * lead * pose + computed_rate);
 }
 
 /// The commanded pose and rate `lead` seconds after the inputs' time, the acceleration held.
