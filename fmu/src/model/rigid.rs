@@ -435,7 +435,7 @@ impl RigidModel {
             "an input (derivatives are with respect to the 24 inputs)",
         ];
         self.rows_of.check((&ROWS, &COLUMNS), (unknowns, knowns), (&TABLE, what))?;
-        if !self.derivatives_current() {
+        if !self.derivatives_known {
             self.compute_derivatives(notice)?;
         }
         // The first column of an importer's Jacobian (the call that found the derivatives to
@@ -454,12 +454,6 @@ impl RigidModel {
         Ok(())
     }
 
-    /// Whether the derivatives kept are those of the current inputs and time.
-    #[inline(always)]
-    fn derivatives_current(&self) -> bool {
-        self.derivatives_known
-    }
-
     /// ∂(every Real output, in [`ROWS`]' order)/∂`known` if `unknowns` lists those outputs in
     /// that order and the derivatives are current: a column of an importer's Jacobian, which
     /// needs none of [`RigidModel::derivative`]'s checks of lists. None for anything else.
@@ -473,7 +467,7 @@ impl RigidModel {
             .fold(u64::from(unknowns[24] ^ EVERY_OUTPUT[24]), |d, k| d | (word(unknowns, k) ^ word(&EVERY_OUTPUT, k)));
         // The inputs' references follow each other, in the columns' order (asserted below).
         let u = known.wrapping_sub(rigid::INPUTS.start as u32) as usize;
-        if differences != 0 || !self.derivatives_current() || u >= 24 {
+        if differences != 0 || !self.derivatives_known || u >= 24 {
             return None;
         }
         Some(Column::of(&self.buffer, &self.condition_gradient, u))
