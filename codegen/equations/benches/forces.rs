@@ -105,7 +105,7 @@ fn condition_chain(jacobians: &[[[f64; 6]; 6]], vectors: bool) -> f64 {
         let mut j = *j;
         j[0][0] += last * 0.0;
         last = if vectors {
-            condition_number_with_vectors(black_box(&j)).unwrap().0
+            condition_number_with_vectors(black_box(&j)).unwrap().condition
         } else {
             condition_number(black_box(&j)).unwrap()
         };

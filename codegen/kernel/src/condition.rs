@@ -27,9 +27,12 @@ const SEPARATION: f64 = 1e-6;
 /// The residual, relative to the eigenvalue, that an eigenvector must meet.
 const RESIDUAL: f64 = 1e-11;
 
-/// Inverse iteration steps: each gains at least SEPARATION/(2·CERTIFIED) = 5·10⁶ on the other
-/// eigenvectors, so three leave them below 1e-12 from a start as poor as 10⁻⁸ along the top one.
-const INVERSE_STEPS: usize = 3;
+/// Inverse iteration steps: each gains at least SEPARATION/(3·CERTIFIED) ≈ 3·10⁶ on the other
+/// eigenvectors, so two leave them below 10⁻¹¹ of the top one (within [`RESIDUAL`]) from a
+/// start with a hundredth of it along the top one, even at the closest separation. A poorer
+/// start fails the residual check: no vector, and the caller falls back to an SVD. A third
+/// step would lengthen every call's chain by half.
+const INVERSE_STEPS: usize = 2;
 
 /// Laguerre steps before giving up: a simple top eigenvalue takes a handful, a double one
 /// gains a factor of about 3.5 a step.
@@ -67,7 +70,7 @@ fn condition_from(largest: f64, inverse_largest: f64) -> Option<f64> {
 /// eigenvectors of JᵀJ and of J⁻¹J⁻ᵀ = (JᵀJ)⁻¹. None also where either top eigenvalue is not
 /// [`SEPARATION`] above the next: there the vector, and the derivative, are not determined.
 #[inline]
-pub fn condition_number_with_vectors(j: &Matrix) -> Option<(f64, [f64; 6], [f64; 6])> {
+pub fn condition_number_with_vectors(j: &Matrix) -> Option<Extremes> {
     condition_number_with_vectors_from(j, &inverse_transposed(j)?)
 }
 
@@ -75,7 +78,7 @@ avx_dispatched! {
 /// [`condition_number_with_vectors`] for a caller that has J⁻ᵀ already (`Derivatives` does):
 /// the kernel's own J⁻ᵀ of `j`, for the same bits.
 pub fn condition_number_with_vectors_from / vectors_baseline, vectors_sse2, vectors_avx
-(j: &Matrix, inverse_transposed: &Matrix) -> Option<(f64, [f64; 6], [f64; 6])> {
+(j: &Matrix, inverse_transposed: &Matrix) -> Option<Extremes> {
     let mut reduction = Reduction::default();
     let [largest, inverse_largest] = largest_eigenvalues([gram(j), gram(inverse_transposed)], &mut reduction)?;
     let condition = condition_from(largest, inverse_largest)?;
@@ -83,8 +86,18 @@ pub fn condition_number_with_vectors_from / vectors_baseline, vectors_sse2, vect
         return None;
     }
     let [top, bottom] = reduction.top_eigenvectors();
-    Some((condition, top?, bottom?))
+    Some(Extremes { condition, largest: (largest, top?), smallest: (1.0 / inverse_largest, bottom?) })
 }
+}
+
+/// κ and the extreme singular values' squares, each with its unit right singular vector.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Extremes {
+    pub condition: f64,
+    /// σ_max² and v_max.
+    pub largest: (f64, [f64; 6]),
+    /// σ_min² and v_min.
+    pub smallest: (f64, [f64; 6]),
 }
 
 /// λ_max of each symmetric positive semidefinite matrix, proven to [`CERTIFIED`]; None
@@ -191,27 +204,42 @@ impl Reduction {
         let Tridiagonal { diagonal, squares } = &self.tridiagonal;
         let (off, largest) = (&self.off_diagonal, self.largest);
         let shift = lanes(|l| largest[l] * (1.0 + 2.0 * CERTIFIED));
-        // The pivots' inverses: products, not divisions, in the loops below.
-        let mut inverse_pivots = [lanes(|l| 1.0 / (shift[l] - diagonal[0][l])); 6];
-        let mut multipliers = [[0.0; 2]; 5];
+        // The pivots are ratios of σ·I − T's leading minors, whose recurrence is a chain of
+        // products: six divisions side by side, not six in a chain. The minors lie in
+        // (10⁻⁸³, 1]: each is a product of factors σ − μ, μ an eigenvalue of a leading block, so
+        // at most λ_max (interlacing): at least CERTIFIED·λ ≥ CERTIFIED/6, and at most σ ≤ 1.
+        let mut minors = [[1.0; 2]; 7];
+        minors[1] = lanes(|l| shift[l] - diagonal[0][l]);
         for i in 1..6 {
-            multipliers[i - 1] = lanes(|l| -off[i - 1][l] * inverse_pivots[i - 1][l]);
-            inverse_pivots[i] =
-                lanes(|l| 1.0 / (shift[l] - diagonal[i][l] - squares[i - 1][l] * inverse_pivots[i - 1][l]));
+            minors[i + 1] =
+                lanes(|l| (shift[l] - diagonal[i][l]) * minors[i][l] - squares[i - 1][l] * minors[i - 1][l]);
         }
+        let inverse_pivots = six(|i| lanes(|l| minors[i][l] / minors[i + 1][l]));
+        let mut multipliers = [[0.0; 2]; 5];
+        for i in 0..5 {
+            multipliers[i] = lanes(|l| -off[i][l] * inverse_pivots[i][l]);
+        }
+        let factors = Factors { multipliers, inverse_pivots };
         // From all ones: the residual check catches the contrived T orthogonal to them.
         let mut y = [[1.0; 2]; 6];
         for _ in 0..INVERSE_STEPS {
-            for i in 1..6 {
-                y[i] = lanes(|l| y[i][l] - multipliers[i - 1][l] * y[i - 1][l]);
-            }
-            for i in 0..6 {
-                y[i] = lanes(|l| y[i][l] * inverse_pivots[i][l]);
-            }
-            for i in (0..5).rev() {
-                y[i] = lanes(|l| y[i][l] - multipliers[i][l] * y[i + 1][l]);
-            }
+            y = factors.solve(y);
         }
+        let within = self.residual_within(&y);
+        // The reflections keep the length: it need not wait for them.
+        let length = lanes(|l| dot_lane(&y, &y, l).sqrt());
+        // A·(H₀H₁H₂H₃·y) = λ·(H₀H₁H₂H₃·y).
+        let r = &self.reflections;
+        let x = reflected::<0>(&r[0], reflected::<1>(&r[1], reflected::<2>(&r[2], reflected::<3>(&r[3], y))));
+        let unit = |l: usize| within[l].then(|| six(|k| x[k][l] / length[l]));
+        [unit(0), unit(1)]
+    }
+
+    /// Whether each lane's |T·y − λ·y| is at most [`RESIDUAL`]·λ·|y| (false for NaN).
+    #[inline(always)]
+    fn residual_within(&self, y: &[[f64; 2]; 6]) -> [bool; 2] {
+        let Tridiagonal { diagonal, .. } = &self.tridiagonal;
+        let (off, largest) = (&self.off_diagonal, self.largest);
         let residual = six(|i| {
             lanes(|l| {
                 let below = if i > 0 { off[i - 1][l] * y[i - 1][l] } else { 0.0 };
@@ -219,21 +247,44 @@ impl Reduction {
                 below + (diagonal[i][l] - largest[l]) * y[i][l] + above
             })
         });
-        // Also false for NaN.
         let within =
-            |l: usize| dot_lane(&residual, &residual, l) <= (RESIDUAL * largest[l]).powi(2) * dot_lane(&y, &y, l);
-        let within = [within(0), within(1)];
-        // A·(H₀H₁H₂H₃·y) = λ·(H₀H₁H₂H₃·y).
-        for (v, beta) in self.reflections.iter().rev() {
-            let along = lanes(|l| beta[l] * dot_lane(v, &y, l));
-            for k in 0..6 {
-                y[k] = lanes(|l| y[k][l] - along[l] * v[k][l]);
-            }
-        }
-        let length = lanes(|l| dot_lane(&y, &y, l).sqrt());
-        let unit = |l: usize| within[l].then(|| six(|k| y[k][l] / length[l]));
-        [unit(0), unit(1)]
+            |l: usize| dot_lane(&residual, &residual, l) <= (RESIDUAL * largest[l]).powi(2) * dot_lane(y, y, l);
+        [within(0), within(1)]
     }
+}
+
+/// σ·I − T = L·D·Lᵀ of each lane: L's subdiagonal negated, D's inverse.
+struct Factors {
+    multipliers: [[f64; 2]; 5],
+    inverse_pivots: [[f64; 2]; 6],
+}
+
+impl Factors {
+    /// (σ·I − T)⁻¹·y: one step of inverse iteration.
+    #[inline(always)]
+    fn solve(&self, mut y: [[f64; 2]; 6]) -> [[f64; 2]; 6] {
+        let Factors { multipliers, inverse_pivots } = self;
+        for i in 1..6 {
+            y[i] = lanes(|l| y[i][l] - multipliers[i - 1][l] * y[i - 1][l]);
+        }
+        for i in 0..6 {
+            y[i] = lanes(|l| y[i][l] * inverse_pivots[i][l]);
+        }
+        for i in (0..5).rev() {
+            y[i] = lanes(|l| y[i][l] - multipliers[i][l] * y[i + 1][l]);
+        }
+        y
+    }
+}
+
+/// H_K·y = y − β·(vᵀy)·v: v is zero above K + 1, so the sum and the update skip those rows.
+#[inline(always)]
+fn reflected<const K: usize>((v, beta): &([[f64; 2]; 6], [f64; 2]), mut y: [[f64; 2]; 6]) -> [[f64; 2]; 6] {
+    let along = lanes(|l| beta[l] * sum_from(K + 1, six(|r| v[r][l] * y[r][l])));
+    for r in K + 1..6 {
+        y[r] = lanes(|l| y[r][l] - along[l] * v[r][l]);
+    }
+    y
 }
 
 /// Q·A·Qᵀ, tridiagonal, of each lane's symmetric matrix by Householder reflections; one call
@@ -613,7 +664,11 @@ mod tests {
     fn gives_the_singular_vectors_of_the_extreme_singular_values() {
         for (sigma, angle) in [([3.5, 2.4, 2.3, 0.9, 0.67, 0.32], 0.7), ([8.0, 1.0, 1.0, 1.0, 1.0, 1e-4], 0.3)] {
             let (j, right) = with_singular_vectors(sigma, angle);
-            let (condition, largest, smallest) = condition_number_with_vectors(&j).unwrap();
+            let Extremes { condition, largest: (largest_squared, largest), smallest: (smallest_squared, smallest) } =
+                condition_number_with_vectors(&j).unwrap();
+            assert!((largest_squared / (sigma[0] * sigma[0]) - 1.0).abs() < 1e-13, "{largest_squared}");
+            let error = smallest_squared / (sigma[5] * sigma[5]) - 1.0;
+            assert!(error.abs() < 1e-13 + 16.0 * f64::EPSILON * condition, "{smallest_squared}");
             assert!((condition / condition_number(&j).unwrap() - 1.0).abs() < 2e-13, "{condition}");
             // σ_min's vector comes from J⁻¹, accurate to about ε·κ.
             assert_near(&largest, &right[0], 1e-13);
@@ -626,7 +681,8 @@ mod tests {
         // σ₁ and σ₂ within 0.05 %, σ₅ and σ₆ within 5e-6: inverse iteration still tells them
         // apart, each vector to about 1e-13 over the gap.
         let (close, right) = with_singular_vectors([3.0, 2.9985, 1.0, 1.0, 0.4 + 2e-6, 0.4], 0.4);
-        let (condition, largest, smallest) = condition_number_with_vectors(&close).unwrap();
+        let Extremes { condition, largest: (_, largest), smallest: (_, smallest) } =
+            condition_number_with_vectors(&close).unwrap();
         assert!((condition / (3.0 / 0.4) - 1.0).abs() < 1e-13, "{condition}");
         assert_near(&largest, &right[0], 1e-10);
         assert_near(&smallest, &right[5], 1e-8);
@@ -660,8 +716,10 @@ mod tests {
         }
         // Singular values over ten decades, some repeated, and matrices of random entries.
         let mut uniform = crate::uniform_from(0x2545_f491_4f6c_dd1d);
-        let bits = |result: Option<(f64, [f64; 6], [f64; 6])>| {
-            result.map(|(c, top, bottom)| (c.to_bits(), top.map(f64::to_bits), bottom.map(f64::to_bits)))
+        let bits = |result: Option<Extremes>| {
+            result.map(|Extremes { condition, largest: (a, top), smallest: (b, bottom) }| {
+                (condition.to_bits(), a.to_bits(), b.to_bits(), top.map(f64::to_bits), bottom.map(f64::to_bits))
+            })
         };
         let (mut proven, mut with_vectors_found) = (0, 0);
         for k in 0..3000 {
@@ -688,7 +746,7 @@ mod tests {
             assert_eq!(bits(with_vectors), bits(baseline), "matrix {k} with vectors");
             // With its vectors, the condition number is the one without them, to the bit (the
             // rigid FMU reports the one its derivatives computed).
-            if let Some((with, ..)) = with_vectors {
+            if let Some(Extremes { condition: with, .. }) = with_vectors {
                 assert_eq!(Some(with.to_bits()), condition.map(f64::to_bits), "matrix {k}: κ with its vectors");
             }
             with_vectors_found += usize::from(with_vectors.is_some());

@@ -165,17 +165,16 @@ impl Column<'_> {
 fn condition_gradient(d: &psu6_equations::Derivatives) -> (Option<f64>, [f64; 6]) {
     let (jacobian, derivatives) = (&d.solution.jacobian, &d.jacobian_derivatives);
     let vectors = condition::condition_number_with_vectors_from(jacobian, &d.jacobian_inverse_transposed);
-    let certified = vectors.map(|(condition, ..)| condition);
-    let (condition, largest, smallest) = vectors.unwrap_or_else(|| condition_with_vectors_by_svd(jacobian));
+    let certified = vectors.map(|v| v.condition);
+    let condition::Extremes { condition, largest: (largest_squared, largest), smallest: (smallest_squared, smallest) } =
+        vectors.unwrap_or_else(|| condition_with_vectors_by_svd(jacobian));
     let times =
         |m: &[[f64; 6]; 6], v: &[f64; 6]| -> [f64; 6] { std::array::from_fn(|r| (0..6).map(|c| m[r][c] * v[c]).sum()) };
-    let dot = |a: &[f64; 6], b: &[f64; 6]| -> f64 { (0..6).map(|k| a[k] * b[k]).sum() };
-    let (j_largest, j_smallest) = (times(jacobian, &largest), times(jacobian, &smallest));
-    let (largest_squared, smallest_squared) = (dot(&j_largest, &j_largest), dot(&j_smallest, &j_smallest));
     // (J·v)ᵀ·∂J·v = Σ_rc (J·v)_r·v_c·∂J_rc: one weight matrix for both terms, then a sum of 36
-    // products for each k.
+    // products for each k. σ² comes with v: no sum waits for J·v.
+    let (to_largest, to_smallest) = (condition / largest_squared, condition / smallest_squared);
     let (on_largest, on_smallest) =
-        (j_largest.map(|x| condition * x / largest_squared), j_smallest.map(|x| condition * x / smallest_squared));
+        (times(jacobian, &largest).map(|x| to_largest * x), times(jacobian, &smallest).map(|x| to_smallest * x));
     let weights: [[f64; 6]; 6] =
         std::array::from_fn(|r| std::array::from_fn(|c| on_largest[r] * largest[c] - on_smallest[r] * smallest[c]));
     // ∂J_rc/∂q_k = ∂J_rk/∂q_c (J = ∂s/∂q): the gradient is Σ_rc W_rc·(row r of ∂J/∂q_c), a sum
@@ -196,12 +195,17 @@ fn condition_gradient(d: &psu6_equations::Derivatives) -> (Option<f64>, [f64; 6]
 /// kernel's certified method gives none (close or repeated singular values).
 #[cold]
 #[inline(never)]
-fn condition_with_vectors_by_svd(jacobian: &[[f64; 6]; 6]) -> (f64, [f64; 6], [f64; 6]) {
+fn condition_with_vectors_by_svd(jacobian: &[[f64; 6]; 6]) -> condition::Extremes {
     let svd = nalgebra::SVD::new(Matrix6::from_fn(|i, j| jacobian[i][j]), false, true);
     let v_t = svd.v_t.expect("asked for");
     let (imax, imin) = (svd.singular_values.imax(), svd.singular_values.imin());
+    let (largest, smallest) = (svd.singular_values[imax], svd.singular_values[imin]);
     let row = |i: usize| std::array::from_fn(|k| v_t[(i, k)]);
-    (svd.singular_values[imax] / svd.singular_values[imin], row(imax), row(imin))
+    condition::Extremes {
+        condition: largest / smallest,
+        largest: (largest * largest, row(imax)),
+        smallest: (smallest * smallest, row(imin)),
+    }
 }
 
 // The slider outputs are adjacent in the table, in the rows' order.
