@@ -204,25 +204,39 @@ impl Reduction {
         let Tridiagonal { diagonal, squares } = &self.tridiagonal;
         let (off, largest) = (&self.off_diagonal, self.largest);
         let shift = lanes(|l| largest[l] * (1.0 + 2.0 * CERTIFIED));
-        // The pivots are ratios of σ·I − T's leading minors, whose recurrence is a chain of
-        // products: six divisions side by side, not six in a chain. The minors lie in
-        // (10⁻⁸³, 1]: each is a product of factors σ − μ, μ an eigenvalue of a leading block, so
-        // at most λ_max (interlacing): at least CERTIFIED·λ ≥ CERTIFIED/6, and at most σ ≤ 1.
-        let mut minors = [[1.0; 2]; 7];
-        minors[1] = lanes(|l| shift[l] - diagonal[0][l]);
+        // σ·I − T's leading minors (`leading[m]` of rows ..m) and trailing ones (`trailing[m]` of
+        // rows m..), two chains of products side by side. The minors lie in (10⁻⁸³, 1]: each
+        // is a product of factors σ − μ, μ an eigenvalue of a diagonal block, so at most λ_max
+        // (interlacing): at least CERTIFIED·λ ≥ CERTIFIED/6, and at most σ ≤ 1.
+        let (mut leading, mut trailing) = ([[1.0; 2]; 7], [[1.0; 2]; 7]);
+        leading[1] = lanes(|l| shift[l] - diagonal[0][l]);
+        trailing[5] = lanes(|l| shift[l] - diagonal[5][l]);
         for i in 1..6 {
-            minors[i + 1] =
-                lanes(|l| (shift[l] - diagonal[i][l]) * minors[i][l] - squares[i - 1][l] * minors[i - 1][l]);
+            leading[i + 1] =
+                lanes(|l| (shift[l] - diagonal[i][l]) * leading[i][l] - squares[i - 1][l] * leading[i - 1][l]);
+            let k = 5 - i;
+            trailing[k] =
+                lanes(|l| (shift[l] - diagonal[k][l]) * trailing[k + 1][l] - squares[k][l] * trailing[k + 2][l]);
         }
-        let inverse_pivots = six(|i| lanes(|l| minors[i][l] / minors[i + 1][l]));
+        // The first step of inverse iteration, from e₀ + e₅, in closed form: (σ·I − T)⁻¹'s first
+        // and last columns are Π_{k<i} e_k·trailing[i + 1] and Π_{k≥i} e_k·leading[i] over
+        // det(σ·I − T) (e the off-diagonal), with no division and no chain beyond the minors'.
+        let mut before = [[1.0; 2]; 6];
+        let mut after = [[1.0; 2]; 6];
+        for i in 1..6 {
+            before[i] = lanes(|l| before[i - 1][l] * off[i - 1][l]);
+            after[5 - i] = lanes(|l| after[6 - i][l] * off[5 - i][l]);
+        }
+        let first = six(|i| lanes(|l| before[i][l] * trailing[i + 1][l] + after[i][l] * leading[i][l]));
+        // The pivots are ratios of the leading minors: six divisions side by side, not a chain.
+        let inverse_pivots = six(|i| lanes(|l| leading[i][l] / leading[i + 1][l]));
         let mut multipliers = [[0.0; 2]; 5];
         for i in 0..5 {
             multipliers[i] = lanes(|l| -off[i][l] * inverse_pivots[i][l]);
         }
         let factors = Factors { multipliers, inverse_pivots };
-        // From all ones: the residual check catches the contrived T orthogonal to them.
-        let mut y = [[1.0; 2]; 6];
-        for _ in 0..INVERSE_STEPS {
+        let mut y = first;
+        for _ in 1..INVERSE_STEPS {
             y = factors.solve(y);
         }
         let within = self.residual_within(&y);
