@@ -82,11 +82,11 @@ pub fn condition_number_with_vectors_from / vectors_baseline, vectors_sse2, vect
     let mut reduction = Reduction::default();
     let [largest, inverse_largest] = largest_eigenvalues([gram(j), gram(inverse_transposed)], &mut reduction)?;
     let condition = condition_from(largest, inverse_largest)?;
-    if !reduction.separated() {
-        return None;
-    }
-    let [top, bottom] = reduction.top_eigenvectors();
-    Some(Extremes { condition, largest: (largest, top?), smallest: (1.0 / inverse_largest, bottom?) })
+    // Both tests as values, one branch at the end: a branch between them would let the
+    // compiler move the vectors' code behind it, one lane at a time.
+    let ([top, bottom], within) = reduction.top_eigenvectors();
+    (reduction.separated() & within)
+        .then_some(Extremes { condition, largest: (largest, top), smallest: (1.0 / inverse_largest, bottom) })
 }
 }
 
@@ -190,17 +190,18 @@ impl Reduction {
     /// Whether each lane's largest eigenvalue is the only one above [`SEPARATION`] below it.
     #[inline(always)]
     fn separated(&self) -> bool {
-        eigenvalues_above(&self.tridiagonal, lanes(|l| self.largest[l] * (1.0 - SEPARATION))) == [1; 2]
+        let above = eigenvalues_above(&self.tridiagonal, lanes(|l| self.largest[l] * (1.0 - SEPARATION)));
+        (above[0] == 1) & (above[1] == 1)
     }
 
     /// The unit eigenvector of each lane's matrix A for its largest eigenvalue λ: inverse
     /// iteration on T with the shift σ = λ·(1 + 2·CERTIFIED), above every eigenvalue, so that
-    /// σ·I − T = L·D·Lᵀ needs no pivoting, then the reflections back to A. None unless the
-    /// residual |T·y − λ·y| is at most [`RESIDUAL`]·λ·|y|, which bounds the vector's error by
-    /// RESIDUAL over the relative gap to the next eigenvalue. Both lanes side by side.
+    /// σ·I − T = L·D·Lᵀ needs no pivoting, then the reflections back to A. With whether both
+    /// residuals |T·y − λ·y| are at most [`RESIDUAL`]·λ·|y|, which bounds each vector's error
+    /// by RESIDUAL over the relative gap to the next eigenvalue. Both lanes side by side.
     #[inline(always)]
     #[allow(clippy::needless_range_loop)] // rows by index
-    fn top_eigenvectors(&self) -> [Option<[f64; 6]>; 2] {
+    fn top_eigenvectors(&self) -> ([[f64; 6]; 2], bool) {
         let Tridiagonal { diagonal, squares } = &self.tridiagonal;
         let (off, largest) = (&self.off_diagonal, self.largest);
         let shift = lanes(|l| largest[l] * (1.0 + 2.0 * CERTIFIED));
@@ -245,8 +246,8 @@ impl Reduction {
         // A·(H₀H₁H₂H₃·y) = λ·(H₀H₁H₂H₃·y).
         let r = &self.reflections;
         let x = reflected::<0>(&r[0], reflected::<1>(&r[1], reflected::<2>(&r[2], reflected::<3>(&r[3], y))));
-        let unit = |l: usize| within[l].then(|| six(|k| x[k][l] / length[l]));
-        [unit(0), unit(1)]
+        let units = six(|k| lanes(|l| x[k][l] / length[l]));
+        ([six(|k| units[k][0]), six(|k| units[k][1])], within[0] & within[1])
     }
 
     /// Whether each lane's |T·y − λ·y| is at most [`RESIDUAL`]·λ·|y| (false for NaN).
@@ -294,7 +295,7 @@ impl Factors {
 /// H_K·y = y − β·(vᵀy)·v: v is zero above K + 1, so the sum and the update skip those rows.
 #[inline(always)]
 fn reflected<const K: usize>((v, beta): &([[f64; 2]; 6], [f64; 2]), mut y: [[f64; 2]; 6]) -> [[f64; 2]; 6] {
-    let along = lanes(|l| beta[l] * sum_from(K + 1, six(|r| v[r][l] * y[r][l])));
+    let along = times(*beta, pairs_from(K + 1, six(|r| times(v[r], y[r]))));
     for r in K + 1..6 {
         y[r] = lanes(|l| y[r][l] - along[l] * v[r][l]);
     }
@@ -332,23 +333,20 @@ fn reflect<const K: usize>(a: &mut [[[f64; 2]; 6]; 6], t: &mut Tridiagonal, redu
         x[r] = a[r][K];
     }
     // Sums over the trailing block's rows only: x is zero above it.
-    let norm_squared = lanes(|l| sum_from(first, six(|r| x[r][l] * x[r][l])));
+    let norm_squared = pairs_from(first, six(|r| times(x[r], x[r])));
     let mut ax = [[0.0; 2]; 6];
     for r in first..6 {
-        for l in 0..2 {
-            let mut products = [0.0; 6];
-            for c in first..6 {
-                products[c] = block(a, r, c)[l] * x[c][l];
-            }
-            ax[r][l] = sum_from(first, products);
-        }
+        ax[r] = pairs_from(first, six(|c| times(block(a, r, c), x[c])));
     }
-    let xax = lanes(|l| sum_from(first, six(|r| x[r][l] * ax[r][l])));
+    let xax = pairs_from(first, six(|r| times(x[r], ax[r])));
     let norm = lanes(|l| f64::sqrt(norm_squared[l]));
     // v = x + sign(x₀)·‖x‖·e, so |v|² = 2‖x‖(‖x‖ + |x₀|): no cancellation.
     let minus_alpha = lanes(|l| norm[l].copysign(x[first][l]));
     let alpha = lanes(|l| -minus_alpha[l]);
-    let beta = lanes(|l| if norm[l] > 0.0 { 1.0 / (norm[l] * (norm[l] + x[first][l].abs())) } else { 0.0 });
+    // A select of a quotient always computed (infinite for a zero column), not a division in a
+    // branch: both lanes in one operation.
+    let quotient = lanes(|l| 1.0 / (norm[l] * (norm[l] + x[first][l].abs())));
+    let beta = lanes(|l| if norm[l] > 0.0 { quotient[l] } else { 0.0 });
     t.diagonal[K] = a[K][K];
     t.squares[K] = norm_squared;
     let mut v = x;
@@ -391,16 +389,24 @@ fn tree_sum(v: [f64; 6]) -> f64 {
     ((v[0] + v[1]) + (v[2] + v[3])) + (v[4] + v[5])
 }
 
-/// Σ v[first..] as a balanced tree: the entries before `first` are not added (zeros that
-/// would cost an operation and a level each).
+/// Lane by lane a·b.
 #[inline(always)]
-fn sum_from(first: usize, v: [f64; 6]) -> f64 {
+fn times(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    lanes(|l| a[l] * b[l])
+}
+
+/// Σ v[first..] of both lanes as a balanced tree, pairs added as pairs (one operation for
+/// both): the entries before `first` are not added (zeros that would cost an operation and a
+/// level each).
+#[inline(always)]
+fn pairs_from(first: usize, v: [[f64; 2]; 6]) -> [f64; 2] {
+    let add = |a: [f64; 2], b: [f64; 2]| lanes(|l| a[l] + b[l]);
     match first {
-        0 => tree_sum(v),
-        1 => ((v[1] + v[2]) + (v[3] + v[4])) + v[5],
-        2 => (v[2] + v[3]) + (v[4] + v[5]),
-        3 => (v[3] + v[4]) + v[5],
-        4 => v[4] + v[5],
+        0 => add(add(add(v[0], v[1]), add(v[2], v[3])), add(v[4], v[5])),
+        1 => add(add(add(v[1], v[2]), add(v[3], v[4])), v[5]),
+        2 => add(add(v[2], v[3]), add(v[4], v[5])),
+        3 => add(add(v[3], v[4]), v[5]),
+        4 => add(v[4], v[5]),
         _ => v[5],
     }
 }
