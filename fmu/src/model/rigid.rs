@@ -168,15 +168,23 @@ fn condition_gradient(d: &psu6_equations::Derivatives) -> (Option<f64>, [f64; 6]
     let certified = vectors.map(|v| v.condition);
     let condition::Extremes { condition, largest: (largest_squared, largest), smallest: (smallest_squared, smallest) } =
         vectors.unwrap_or_else(|| condition_with_vectors_by_svd(jacobian));
-    let times =
-        |m: &[[f64; 6]; 6], v: &[f64; 6]| -> [f64; 6] { std::array::from_fn(|r| (0..6).map(|c| m[r][c] * v[c]).sum()) };
     // (J·v)ᵀ·∂J·v = Σ_rc (J·v)_r·v_c·∂J_rc: one weight matrix for both terms, then a sum of 36
-    // products for each k. σ² comes with v: no sum waits for J·v.
-    let (to_largest, to_smallest) = (condition / largest_squared, condition / smallest_squared);
-    let (on_largest, on_smallest) =
-        (times(jacobian, &largest).map(|x| to_largest * x), times(jacobian, &smallest).map(|x| to_smallest * x));
-    let weights: [[f64; 6]; 6] =
-        std::array::from_fn(|r| std::array::from_fn(|c| on_largest[r] * largest[c] - on_smallest[r] * smallest[c]));
+    // products for each k. σ² comes with v: no sum waits for J·v. J·v₁ and J·v₆ side by
+    // side, each row's six products summed as pairs.
+    let scales = [condition / largest_squared, condition / smallest_squared];
+    let mut on = [[0.0; 2]; 6];
+    for (on, row) in on.iter_mut().zip(jacobian) {
+        let p: [[f64; 2]; 6] = std::array::from_fn(|c| [row[c] * largest[c], row[c] * smallest[c]]);
+        let add = |a: [f64; 2], b: [f64; 2]| [a[0] + b[0], a[1] + b[1]];
+        let sum = add(add(add(p[0], p[1]), add(p[2], p[3])), add(p[4], p[5]));
+        *on = [scales[0] * sum[0], scales[1] * sum[1]];
+    }
+    let mut weights = [[0.0; 6]; 6];
+    for (w, on) in weights.iter_mut().zip(&on) {
+        for c in 0..6 {
+            w[c] = on[0] * largest[c] - on[1] * smallest[c];
+        }
+    }
     // ∂J_rc/∂q_k = ∂J_rk/∂q_c (J = ∂s/∂q): the gradient is Σ_rc W_rc·(row r of ∂J/∂q_c), a sum
     // of 36 rows of six, side by side in k, with no sums across lanes.
     let mut gradient = [0.0; 6];
