@@ -1,6 +1,6 @@
-//! The kernel's certified condition number against nalgebra's SVD, and its cheap bound, on the
-//! generated Jacobians of random states of the built rig and the skew rig; and the J⁻ᵀ that
-//! `evaluate_with_inverse` forms for it.
+//! The kernel's certified condition number and its extreme singular vectors against nalgebra's
+//! SVD, and its cheap bound, on the generated Jacobians of random states of the built rig and
+//! the skew rig; and the J⁻ᵀ that `evaluate_with_inverse` forms for it.
 
 use nalgebra::Matrix6;
 use psu6_equations::kernel::condition::{condition_bound, condition_number};
@@ -124,5 +124,52 @@ fn the_solve_with_its_inverse_gives_the_solution_and_the_condition_numbers_bits(
             assert_eq!(from_inverse, condition_number(&j).map(f64::to_bits), "state {k}: κ");
         }
         assert!(inverted > 1_600 && failed > 20, "{inverted} inverted, {failed} unreachable");
+    }
+}
+
+/// On 10,000 random states of each rig, the kernel's extreme singular vectors (its two steps of
+/// inverse iteration) against nalgebra's SVD, with σ_max² and σ_min²; and no state without
+/// them (the FMU's κ gradient would fall back to an SVD there).
+#[test]
+fn the_extreme_singular_vectors_are_the_svds_on_both_rigs() {
+    use psu6_equations::kernel::condition::{condition_number_with_vectors, Extremes};
+    for (name, generated) in [("built", common::built()), ("skew", common::skew())] {
+        let mut rng = SplitMix64::new(12);
+        let (mut worst_vector, mut worst_square, mut missing) = (0.0f64, 0.0f64, 0);
+        for _ in 0..10_000 {
+            let motion = random_motion(&generated.rig, &mut rng);
+            let j = generated.solve(&motion, &Default::default(), &generated.rig.platform).unwrap().jacobian;
+            let svd = nalgebra::SVD::new(Matrix6::from_fn(|r, c| j[r][c]), false, true);
+            let (values, v_t) = (svd.singular_values, svd.v_t.unwrap());
+            let mut sorted: Vec<f64> = values.iter().copied().collect();
+            sorted.sort_by(f64::total_cmp);
+            let Some(Extremes { largest: (largest_squared, top), smallest: (smallest_squared, bottom), .. }) =
+                condition_number_with_vectors(&j)
+            else {
+                missing += 1;
+                continue;
+            };
+            for (got, index, squared) in
+                [(top, values.imax(), largest_squared), (bottom, values.imin(), smallest_squared)]
+            {
+                let expected: [f64; 6] = std::array::from_fn(|k| v_t[(index, k)]);
+                let sign = (0..6).map(|k| got[k] * expected[k]).sum::<f64>().signum();
+                let error = (0..6).map(|k| (got[k] - sign * expected[k]).powi(2)).sum::<f64>().sqrt();
+                // A vector's error grows as the gap to the next singular value closes.
+                let gap = if index == values.imax() {
+                    1.0 - (sorted[4] / sorted[5]).powi(2)
+                } else {
+                    1.0 - (sorted[0] / sorted[1]).powi(2)
+                };
+                worst_vector = worst_vector.max(error * gap);
+                // As in `compare`, doubled for a square: beyond κ = 1000, σ_min's own rounding.
+                let allowance = 2e-12 * (values.max() / values.min() / 1e3).max(1.0);
+                worst_square = worst_square.max((squared / values[index].powi(2) - 1.0).abs() / allowance);
+            }
+        }
+        eprintln!("{name}: worst vector error × gap {worst_vector:.2e}, worst σ² {worst_square:.2e} of the allowance, missing {missing}");
+        assert_eq!(missing, 0, "{name}");
+        assert!(worst_vector < 1e-13, "{name}: {worst_vector:e}");
+        assert!(worst_square <= 1.0, "{name}: {worst_square:e}");
     }
 }
