@@ -186,18 +186,18 @@ fn condition_gradient(d: &psu6_equations::Derivatives) -> (Option<f64>, [f64; 6]
         }
     }
     // ∂J_rc/∂q_k = ∂J_rk/∂q_c (J = ∂s/∂q): the gradient is Σ_rc W_rc·(row r of ∂J/∂q_c), a sum
-    // of 36 rows of six, side by side in k, with no sums across lanes; as two sums of 18
-    // rows (r even, r odd), so that each addition waits for 18 others, not 36.
-    let mut sums = [[0.0; 6]; 2];
+    // of 36 rows of six, side by side in k, with no sums across lanes; as three sums of 12
+    // rows (r mod 3), so that each addition waits for 12 others, not 36.
+    let mut sums = [[0.0; 6]; 3];
     for (c, dj) in derivatives.iter().enumerate() {
         for (r, row) in dj.iter().enumerate() {
             let w = weights[r][c];
-            for (s, d) in sums[r % 2].iter_mut().zip(row) {
+            for (s, d) in sums[r % 3].iter_mut().zip(row) {
                 *s += w * d;
             }
         }
     }
-    let gradient: [f64; 6] = std::array::from_fn(|k| sums[0][k] + sums[1][k]);
+    let gradient: [f64; 6] = std::array::from_fn(|k| (sums[0][k] + sums[1][k]) + sums[2][k]);
     (certified, gradient)
 }
 
