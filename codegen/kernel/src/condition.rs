@@ -27,11 +27,11 @@ const SEPARATION: f64 = 1e-6;
 /// The residual, relative to the eigenvalue, that an eigenvector must meet.
 const RESIDUAL: f64 = 1e-11;
 
-/// Inverse iteration steps: each gains at least SEPARATION/(3·CERTIFIED) ≈ 3·10⁶ on the other
-/// eigenvectors, so two leave them below 10⁻¹¹ of the top one (within [`RESIDUAL`]) from a
-/// start with a hundredth of it along the top one, even at the closest separation. A poorer
-/// start fails the residual check: no vector, and the caller falls back to an SVD. A third
-/// step would lengthen every call's chain by half.
+/// Inverse iteration steps (the first in closed form): each gains at least
+/// SEPARATION/(3·CERTIFIED) ≈ 3·10⁶ on the other eigenvectors, so two leave them below 10⁻¹¹
+/// of the top one (within [`RESIDUAL`]) from a start with a hundredth of it along the top one,
+/// even at the closest separation. A poorer start fails the residual check: no vector, and the
+/// caller falls back to an SVD. A third step would lengthen every call's chain by half.
 const INVERSE_STEPS: usize = 2;
 
 /// Laguerre steps before giving up: a simple top eigenvalue takes a handful, a double one
@@ -220,7 +220,7 @@ impl Reduction {
                 lanes(|l| (shift[l] - diagonal[k][l]) * trailing[k + 1][l] - squares[k][l] * trailing[k + 2][l]);
         }
         // The first step of inverse iteration, from e₀ + e₅, in closed form: (σ·I − T)⁻¹'s first
-        // and last columns are Π_{k<i} e_k·trailing[i + 1] and Π_{k≥i} e_k·leading[i] over
+        // and last columns are Π_{k<i} e_k·trailing[i + 1] and Π_{i≤k<5} e_k·leading[i] over
         // det(σ·I − T) (e the off-diagonal), with no division and no chain beyond the minors'.
         let mut before = [[1.0; 2]; 6];
         let mut after = [[1.0; 2]; 6];
@@ -236,6 +236,7 @@ impl Reduction {
             multipliers[i] = lanes(|l| -off[i][l] * inverse_pivots[i][l]);
         }
         let factors = Factors { multipliers, inverse_pivots };
+        // The other steps by the LDLᵀ.
         let mut y = first;
         for _ in 1..INVERSE_STEPS {
             y = factors.solve(y);

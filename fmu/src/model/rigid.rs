@@ -201,7 +201,7 @@ fn condition_gradient(d: &psu6_equations::Derivatives) -> (Option<f64>, [f64; 6]
     (certified, gradient)
 }
 
-/// κ and the unit right singular vectors of σ_max and σ_min by nalgebra's SVD, where the
+/// κ, σ_max² and σ_min² and their unit right singular vectors by nalgebra's SVD, where the
 /// kernel's certified method gives none (close or repeated singular values).
 #[cold]
 #[inline(never)]
@@ -1022,5 +1022,25 @@ mod tests {
         let f1 = rigid::TABLE.range(Key::SliderForce).start as u32;
         let error = model.derivative((&[f1], &[mass]), (&[1.0], &mut [0.0]), false, &mut None).unwrap_err();
         assert!(error.contains("`platform_mass` is not an input"), "{error}");
+    }
+
+    /// The SVD fallback gives what the kernel's certified method gives, σ² included (the
+    /// gradient divides by them), on the rig's Jacobians at random poses.
+    #[test]
+    fn the_svd_fallback_gives_the_kernels_singular_values_and_vectors() {
+        let rig = rig();
+        let mut rng = SplitMix64::new(5);
+        for _ in 0..200 {
+            let motion = random_motion(&rig, &mut rng);
+            let jacobian = psu6_equations::jacobian(&motion.q.into()).unwrap();
+            let kernel = condition::condition_number_with_vectors(&jacobian).unwrap();
+            let svd = condition_with_vectors_by_svd(&jacobian);
+            assert!((svd.condition / kernel.condition - 1.0).abs() < 1e-12, "κ");
+            for (a, b) in [(svd.largest, kernel.largest), (svd.smallest, kernel.smallest)] {
+                assert!((a.0 / b.0 - 1.0).abs() < 1e-12, "σ²: {} against {}", a.0, b.0);
+                let sign = (0..6).map(|k| a.1[k] * b.1[k]).sum::<f64>().signum();
+                assert!((0..6).all(|k| (a.1[k] - sign * b.1[k]).abs() < 1e-10), "{:?} against {:?}", a.1, b.1);
+            }
+        }
     }
 }
