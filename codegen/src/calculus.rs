@@ -33,6 +33,12 @@ impl Derivative {
         Derivative { seeds: by_symbol(graph, seeds), memo: HashMap::new() }
     }
 
+    /// Takes `derivative` as the derivative of `e` (an identity the chain rule would not find):
+    /// everything that reads `e` is differentiated through it.
+    pub fn know(&mut self, e: Expr, derivative: Expr) {
+        self.memo.insert(e, derivative);
+    }
+
     pub fn apply(&mut self, graph: &mut Graph, e: Expr) -> Expr {
         if let Some(&d) = self.memo.get(&e) {
             return d;

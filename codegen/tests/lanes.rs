@@ -138,7 +138,7 @@ fn sums_over_the_chains_are_two_lanes_added() {
     let pairing = pair_equations_with(&eq, (&derivatives.chain_results, &derivatives.lane_sums), &matching);
     // Of the 144 (six components, 24 inputs), 48 are constants (the load's among them), and
     // where the engine collects terms across two chains the lanes differ in shape again.
-    assert_eq!((varying.len(), paired(&pairing, &varying)), (96, 85));
+    assert_eq!((varying.len(), paired(&pairing, &varying)), (96, 86));
     // In chain order, without a matching, nothing is summed by lanes.
     assert!(psu6_codegen::lagrange::derive(&rig).lane_sums.is_empty());
 }
