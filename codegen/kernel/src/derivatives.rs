@@ -49,14 +49,20 @@ impl Derivatives {
     pub fn solve<E>(&mut self, terms: crate::Terms, singular: E) -> Result<(), E> {
         // One elimination gives the forces with `evaluate`'s bits and the inverse that serves
         // all 24 right-hand sides: a product each, no solve.
-        let Ok((solution, Some(inverse))) = crate::Solution::solve_with_inverse(terms) else {
+        // Field by field: a `Solution` built and then moved in was two calls of memcpy.
+        let (crate::SliderMotion { s, s_dot, s_ddot }, jacobian, generalized_force) = terms;
+        let Some((forces, determinant, Some(inverse))) =
+            crate::solve::solve_and_inverse_transposed(&jacobian, &generalized_force)
+        else {
             return Err(singular);
         };
-        self.solution = solution;
+        let solution = &mut self.solution;
+        (solution.s, solution.s_dot, solution.s_ddot) = (s, s_dot, s_ddot);
+        (solution.jacobian, solution.determinant, solution.forces) = (jacobian, determinant, forces);
         self.jacobian_inverse_transposed = inverse;
         force_derivatives(
-            &inverse,
-            &solution.forces,
+            &self.jacobian_inverse_transposed,
+            &self.solution.forces,
             &self.jacobian_derivatives,
             &self.generalized_force_derivatives,
             &mut self.force_derivatives,
