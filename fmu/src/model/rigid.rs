@@ -370,27 +370,28 @@ impl RigidModel {
         let (q, q_dot, q_ddot, load, platform) = (&a.q, &a.q_dot, a.q_ddot, a.load, a.platform);
         if with_inverse {
             match &psu6_equations::evaluate_with_inverse_unchecked(q, q_dot, q_ddot, load, platform) {
-                Ok((solution, inverse)) => self.accept(solution, inverse.as_ref()),
+                Ok((solution, inverse)) => self.accept(Some(solution), inverse.as_ref()),
                 Err(e) => Err(describe(e)),
             }
         } else {
             match &psu6_equations::evaluate_unchecked(q, q_dot, q_ddot, load, platform) {
-                Ok(solution) => self.accept(solution, None),
+                Ok(solution) => self.accept(Some(solution), None),
                 Err(e) => Err(describe(e)),
             }
         }
     }
 
-    /// Takes a solution of the inputs, with J⁻ᵀ where the solve formed it, as the outputs,
-    /// unless it is too near a singularity or not finite (then Err, and nothing changes); the
-    /// stroke notice, if any.
+    /// Takes a solution of the inputs (None: the one `evaluate_derivatives` wrote to `buffer`),
+    /// with J⁻ᵀ where the solve formed it, as the outputs, unless it is too near a singularity
+    /// or not finite (then Err, and nothing changes); the stroke notice, if any.
     #[inline(always)]
     fn accept(
         &mut self,
-        solution: &Solution,
+        solution: Option<&Solution>,
         inverse_transposed: Option<&[[f64; 6]; 6]>,
     ) -> Result<Option<String>, String> {
-        let Solution { s, s_dot, s_ddot, jacobian, determinant, forces } = solution;
+        // Read where it is: a copy of the buffer's (488 bytes) was a call of memcpy.
+        let Solution { s, s_dot, s_ddot, jacobian, determinant, forces } = solution.unwrap_or(&self.buffer.solution);
         let determinant = *determinant;
         // The exact condition number only where the bound cannot clear the pose.
         let largest = self.values[rigid::MAX_JACOBIAN_CONDITION];
@@ -530,9 +531,7 @@ impl RigidModel {
             return false;
         }
         // Without the inverse: its copy would cost every Jacobian, and the derivatives give κ.
-        // The solution copied out of the buffer (400 bytes), since `accept` takes the model.
-        let solution = self.buffer.solution;
-        match self.accept(&solution, None) {
+        match self.accept(None, None) {
             Ok(stroke) => *notice = stroke,
             Err(_) => return false,
         }
