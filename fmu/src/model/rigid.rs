@@ -551,10 +551,14 @@ impl RigidModel {
         let (certified, gradient) = condition_gradient(&self.buffer);
         // κ reads the pose only.
         *self.condition_gradient = std::array::from_fn(|u| if u < 6 { gradient[u] } else { 0.0 });
-        let d = &mut *self.buffer;
-        super::through_extrapolation(&mut d.motion, lead);
-        for row in d.force_derivatives.iter_mut().chain([&mut *self.condition_gradient]) {
-            super::row_through_extrapolation(row, lead);
+        // Tested once here, not in each of the eight calls (out of line) an importer's Jacobian
+        // right after setting the inputs, at lead 0, would make.
+        if lead != 0.0 {
+            let d = &mut *self.buffer;
+            super::through_extrapolation(&mut d.motion, lead);
+            for row in d.force_derivatives.iter_mut().chain([&mut *self.condition_gradient]) {
+                super::row_through_extrapolation(row, lead);
+            }
         }
         *self.table = None;
         self.derivatives_known = true;
