@@ -25,7 +25,8 @@ pub struct Derivatives {
 }
 
 impl Derivatives {
-    /// Every value zero: a buffer for `evaluate_derivatives` to write into.
+    /// Every value zero: a buffer for `evaluate_derivatives` to write into (it leaves the
+    /// derivatives that are zero for every input as they are).
     pub const ZERO: Derivatives = Derivatives {
         solution: crate::Solution {
             s: [0.0; 6],

@@ -402,7 +402,8 @@ pub fn emit(
         .chain(derivatives.roots())
         .chain(s.iter().chain(&s_dot).chain(&s_ddot).copied())
         .collect();
-    // Each derivative is written to `out` where it is computed, not held to the end.
+    // Each derivative is written to `out` where it is computed, not held to the end; those
+    // zero for every input not at all (`out` holds them: see the doc).
     let index = Literal::usize_unsuffixed;
     let mut stores = Vec::new();
     for u in 0..24 {
@@ -425,6 +426,7 @@ pub fn emit(
             stores.push((e, quote!(out.generalized_force_derivatives[#i][#u])));
         }
     }
+    stores.retain(|&(e, _)| graph.known_value(e).map(f64::to_bits) != Some(0));
     let derivatives_fn = emitter.dispatched_function(
         &FunctionSpec {
             signature: rigid_signature(
@@ -432,7 +434,7 @@ pub fn emit(
                 quote!(out: &mut Derivatives,),
                 quote!(Result<(), PoseError>),
             ),
-            doc: " `evaluate`'s results with their derivatives with respect to the 24 inputs (pose, rate, acceleration, load), by forward mode on the equations' DAG, into `out`; the forces' through the solve (see `Derivatives`). On Err, `out` holds some of them.",
+            doc: " `evaluate`'s results with their derivatives with respect to the 24 inputs (pose, rate, acceleration, load), by forward mode on the equations' DAG, into `out`; the forces' through the solve (see `Derivatives`). On Err, `out` holds some of them. The derivatives that are zero for every input are not written: `out` must hold zeros there (start from `Derivatives::ZERO`, and let only this function write its motion, J and Q derivatives).",
             roots: derivative_roots,
             stores,
         },

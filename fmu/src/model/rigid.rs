@@ -41,6 +41,10 @@ pub struct RigidModel {
     buffer: Cache<psu6_equations::Derivatives>,
     /// ∂κ/∂u, through the extrapolation as `buffer`.
     condition_gradient: Cache<[f64; 24]>,
+    /// Whether an extrapolation wrote `buffer`'s motion where `evaluate_derivatives` never
+    /// writes (the derivatives that are zero for every input, ∂s/∂q̇ among them): it holds
+    /// zeros there again before the next evaluation.
+    motion_extrapolated: Cache<bool>,
     /// The derivatives as one table, copied from `buffer` when a call other than a column of
     /// every output first needs it.
     table: Cache<Option<OutputDerivatives>>,
@@ -69,6 +73,7 @@ impl Default for RigidModel {
             derivatives_known: false,
             buffer: Cache(psu6_equations::Derivatives::ZERO),
             condition_gradient: Cache([0.0; 24]),
+            motion_extrapolated: Cache(false),
             table: Cache(None),
             rows_of: Cache::default(),
             dirty: true,
@@ -507,6 +512,7 @@ impl RigidModel {
             return Err("the inputs have no valid solution, so there are no derivatives".into());
         }
         if !self.derivatives_known {
+            self.zeros_where_extrapolated();
             let a = Arguments::of(&self.values, self.inputs_time);
             let out = &mut *self.buffer;
             if let Err(e) = psu6_equations::evaluate_derivatives(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform, out) {
@@ -525,6 +531,7 @@ impl RigidModel {
         if check_inputs(&TABLE, &self.values).is_err() {
             return false;
         }
+        self.zeros_where_extrapolated();
         let a = Arguments::of(&self.values, self.inputs_time);
         let out = &mut *self.buffer;
         if psu6_equations::evaluate_derivatives_unchecked(&a.q, &a.q_dot, a.q_ddot, a.load, a.platform, out).is_err() {
@@ -538,6 +545,15 @@ impl RigidModel {
         self.dirty = false;
         self.keep_derivatives();
         true
+    }
+
+    /// `buffer`'s motion back to zeros if an extrapolation wrote it: `evaluate_derivatives`
+    /// leaves its structural zeros alone (333 stores a call), so they must be there.
+    #[inline(always)]
+    fn zeros_where_extrapolated(&mut self) {
+        if std::mem::take(&mut *self.motion_extrapolated) {
+            self.buffer.motion = [[0.0; 18]; 24];
+        }
     }
 
     /// κ's gradient to the buffer `evaluate_derivatives` wrote, and both through the
@@ -554,6 +570,7 @@ impl RigidModel {
         // Tested once here, not in each of the eight calls (out of line) an importer's Jacobian
         // right after setting the inputs, at lead 0, would make.
         if lead != 0.0 {
+            *self.motion_extrapolated = true;
             let d = &mut *self.buffer;
             super::through_extrapolation(&mut d.motion, lead);
             for row in d.force_derivatives.iter_mut().chain([&mut *self.condition_gradient]) {
@@ -948,9 +965,13 @@ mod tests {
         let mut rng = SplitMix64::new(11);
         let (first, second) = (random_motion(&rig(), &mut rng), random_motion(&rig(), &mut rng));
         let known = rigid::INPUTS.start as u32 + 4;
-        let column = |model: &mut RigidModel| {
+        let column = |model: &mut RigidModel, known: u32| {
             let mut out = vec![0.0; 25];
             model.derivative((&EVERY_OUTPUT, &[known]), (&[1.0], &mut out), false, &mut None).map(|()| out)
+        };
+        // Every input's column, as bits.
+        let columns = |model: &mut RigidModel| -> Vec<u64> {
+            rigid::INPUTS.flat_map(|known| column(model, known as u32).unwrap()).map(f64::to_bits).collect()
         };
         // A model that never computed derivatives: the inputs set at `set`, read at `time`.
         let fresh = |motion: &psu6_model::Motion, (set, time): (f64, f64)| {
@@ -958,23 +979,23 @@ mod tests {
             model.set_time(set);
             set_motion(&mut model, motion);
             model.set_time(time);
-            column(&mut model).unwrap().iter().map(|d| d.to_bits()).collect::<Vec<_>>()
+            columns(&mut model)
         };
         let mut model = at(&first, None);
-        column(&mut model).unwrap();
+        column(&mut model, known).unwrap();
         assert!(model.current_column(&EVERY_OUTPUT, known).is_some());
         model.set_time(0.01);
         assert!(model.current_column(&EVERY_OUTPUT, known).is_none(), "the time moved on");
-        let bits = column(&mut model).unwrap().iter().map(|d| d.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits, fresh(&first, (0.0, 0.01)));
+        assert_eq!(columns(&mut model), fresh(&first, (0.0, 0.01)));
+        // The extrapolation wrote where the derivatives are zero for every input (∂s/∂q̇):
+        // new inputs' columns must not keep that.
         set_motion(&mut model, &second);
         assert!(model.current_column(&EVERY_OUTPUT, known).is_none(), "new inputs");
-        let bits = column(&mut model).unwrap().iter().map(|d| d.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits, fresh(&second, (0.01, 0.01)));
+        assert_eq!(columns(&mut model), fresh(&second, (0.01, 0.01)));
         let mut far = second;
         far.q[2] = 10.0;
         set_motion(&mut model, &far);
-        assert!(column(&mut model).is_err() && model.current_column(&EVERY_OUTPUT, known).is_none());
+        assert!(column(&mut model, known).is_err() && model.current_column(&EVERY_OUTPUT, known).is_none());
     }
 
     /// A run of consecutive references reads and writes as each reference would on its own,
