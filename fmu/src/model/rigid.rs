@@ -548,7 +548,8 @@ impl RigidModel {
     }
 
     /// `buffer`'s motion back to zeros if an extrapolation wrote it: `evaluate_derivatives`
-    /// leaves its structural zeros alone (333 stores a call), so they must be there.
+    /// leaves its structural zeros alone (for the wind-tunnel rig, 333 stores a call saved), so
+    /// they must be there.
     #[inline(always)]
     fn zeros_where_extrapolated(&mut self) {
         if std::mem::take(&mut *self.motion_extrapolated) {
