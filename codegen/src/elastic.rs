@@ -17,6 +17,7 @@
 //! plus the rotational energy's Hessian in θ̇; far fewer operations than differentiating R.
 //! The slider forces `F_i = E_σi[L] + ∂D/∂σ̇_i` read q̈ and are computed after the solve.
 
+use nalgebra::Vector3;
 use psu6_model::signals::{elastic::TABLE, rigid, Key};
 use psu6_model::Rig;
 
@@ -131,22 +132,43 @@ struct SliderSymbols {
     sigma_ddot: Expr,
 }
 
+/// Chain `k`'s number `value`: a constant if every chain has it, else (if `uniform`) a lane
+/// constant, so that all six chains keep one shape and two matched pairs go four lanes at once
+/// (folded, a −0.3 where another chain has 0.3 becomes a subtraction where the other adds).
+fn chain_number(
+    g: &mut Graph,
+    (rig, k, uniform): (&Rig, usize, bool),
+    name: &str,
+    value: impl Fn(usize) -> f64,
+) -> Expr {
+    let own = value(k);
+    if uniform && (0..rig.chains.len()).any(|c| value(c) != own) {
+        g.lane_constant(&format!("chain_{}_{name}", k + 1), own)
+    } else {
+        g.constant(own)
+    }
+}
+
+/// [`chain_number`] of each component of a chain's vector.
+fn chain_vector(g: &mut Graph, chain: (&Rig, usize, bool), name: &str, value: impl Fn(usize) -> Vector3<f64>) -> Vec3 {
+    [("x", 0), ("y", 1), ("z", 2)].map(|(axis, i)| chain_number(g, chain, &format!("{name}_{axis}"), |c| value(c)[i]))
+}
+
 fn chain_local(
     g: &mut Graph,
-    rig: &Rig,
-    k: usize,
+    (rig, k, uniform): (&Rig, usize, bool),
     space: &PointSpace,
     slider: &SliderSymbols,
     spring: [Expr; 2],
 ) -> ChainLocal {
-    let chain = &rig.chains[k];
     let strut = &rig.strut;
     let (l0, f, m_t, i_t, m_s) =
         (strut.length, strut.com_fraction, strut.mass, strut.transverse_inertia, rig.slider_mass);
     let SliderSymbols { sigma, sigma_dot, sigma_ddot } = *slider;
     let [stiffness, damping] = spring;
-    let direction = vector::constant(g, &chain.rail_direction);
-    let rail_point = vector::constant(g, &chain.rail_point);
+    let chain = (rig, k, uniform);
+    let direction = chain_vector(g, chain, "rail_direction", |c| rig.chains[c].rail_direction);
+    let rail_point = chain_vector(g, chain, "rail_point", |c| rig.chains[c].rail_point);
 
     // w = U − S, S = P + σ·d.
     let along = vector::scale(g, sigma, &direction);
@@ -185,7 +207,8 @@ fn chain_local(
     let joint_mass = hessian(g, kinetic, &space.p_dot);
     // P = −(m_s + m_t)(g·d)·σ − m_t·f·l0·(g·n) + ½k(l − l0)², constants dropped.
     let gravity = rig.gravity;
-    let rail_weight = g.constant(-(m_s + m_t) * gravity.dot(&chain.rail_direction));
+    let rail_weight =
+        chain_number(g, chain, "rail_weight", |c| -(m_s + m_t) * gravity.dot(&rig.chains[c].rail_direction));
     let swing_weight = vector::constant(g, &(-m_t * reach * gravity));
     let rail_term = g.mul(rail_weight, sigma);
     let swing_term = vector::dot(g, &swing_weight, &n);
@@ -266,6 +289,16 @@ fn add_upper(g: &mut Graph, sum: &mut [[Expr; 6]; 6], term: &[[Expr; 6]; 6]) {
 /// Builds the elastic equations of `rig`, every geometric number folded in; the platform's
 /// inertial values, k and c stay symbols.
 pub fn derive_elastic(rig: &Rig) -> ElasticEquations {
+    derive_elastic_with(rig, false)
+}
+
+/// [`derive_elastic`] with every chain of one shape: the numbers that differ between chains kept
+/// as lane constants (see [`chain_number`]).
+pub fn derive_elastic_for_lanes(rig: &Rig) -> ElasticEquations {
+    derive_elastic_with(rig, true)
+}
+
+fn derive_elastic_with(rig: &Rig, uniform: bool) -> ElasticEquations {
     let mut g = Graph::new();
     let inputs = ElasticInputs::new(&mut g);
     let (q, q_dot, q_ddot) = (inputs.q, inputs.q_dot, inputs.q_ddot);
@@ -311,9 +344,9 @@ pub fn derive_elastic(rig: &Rig) -> ElasticEquations {
     let mut length_gradients = [[zero; 6]; 6];
     let mut chain_results = Vec::with_capacity(6);
     for k in 0..6 {
-        let joint = vector::constant(&mut g, &rig.chains[k].joint);
+        let joint = chain_vector(&mut g, (rig, k, uniform), "joint", |c| rig.chains[c].joint);
         let point = motion.carry(&mut g, &o0, &joint);
-        let local = chain_local(&mut g, rig, k, &space, &slider, inputs.spring);
+        let local = chain_local(&mut g, (rig, k, uniform), &space, &slider, inputs.spring);
         let slider_pairs = [(sigma, inputs.s[k]), (sigma_dot, inputs.s_dot[k]), (sigma_ddot, inputs.s_ddot[k])];
         let mut bind = Substitution::new(&g, space.pairs(&point).chain(slider_pairs));
         let joint_force = local.joint_force.map(|e| bind.apply(&mut g, e));

@@ -94,6 +94,24 @@ fn equations_for_lanes(rig: &Rig) -> Lanes {
     }
 }
 
+/// The elastic equations to emit: folded, or with all chains of one shape (lane constants) if
+/// their pairs and quads then leave fewer operations in `elastic_evaluate`.
+fn elastic_for_lanes(rig: &Rig) -> elastic::ElasticEquations {
+    let cost = |eq: &elastic::ElasticEquations| {
+        let pairing = lanes::pair_chains(&eq.graph, &eq.chain_results);
+        let quads = lanes::pair_pairs(&eq.graph, &pairing, &eq.chain_results).quads.len();
+        let lanes = report::LaneCounts::of(&eq.graph, &pairing);
+        let flops = report::OpCounts::of(&eq.graph, &eq.first_stage()).flops();
+        (flops + lanes.operations).saturating_sub(lanes.flops + quads)
+    };
+    let (folded, uniform) = (elastic::derive_elastic(rig), elastic::derive_elastic_for_lanes(rig));
+    if cost(&uniform) < cost(&folded) {
+        uniform
+    } else {
+        folded
+    }
+}
+
 /// Derives and emits the code for `rig`; `source` names the geometry file in the output.
 pub fn generate(rig: &Rig, source: &str) -> Generated {
     generate_with(rig, source, Options::default())
@@ -110,7 +128,7 @@ pub fn generate_with(rig: &Rig, source: &str, options: Options) -> Generated {
     } else {
         (&none, &none, &no_quads)
     };
-    let mut elastic = elastic::derive_elastic(rig);
+    let mut elastic = elastic_for_lanes(rig);
     let elastic_partials = elastic::ElasticPartials::of(&mut elastic);
     let code = emit::emit(
         rig,

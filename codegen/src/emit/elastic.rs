@@ -44,10 +44,13 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
         first_sources.remove(&e);
     }
     let no_quads = crate::lanes::Quads::default();
-    let emitter = Emitter { graph, sources: first_sources, labels, names, guards, pairing: &pairing, quads: &no_quads };
+    let quads =
+        if pair_chains { crate::lanes::pair_pairs(graph, &pairing, &eq.chain_results) } else { Default::default() };
+    let quad_emitter =
+        Emitter { graph, sources: first_sources, labels, names, guards, pairing: &pairing, quads: &quads };
 
     let first = eq.first_stage();
-    let evaluate = emitter.dispatched_function(
+    let evaluate = quad_emitter.dispatched_function(
         &FunctionSpec {
             signature: signature("elastic_evaluate", quote!(Result<ElasticSolution, PoseError>)),
             doc: " The elastic-strut model at a state: the actual pose q and its rate, the sliders' commanded motion and the load. Lagrange's M·q̈ = −R(0), then the slider forces F from the sliders' Euler–Lagrange equations with q̈. `spring` is (k, c).",
@@ -68,7 +71,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
             }
         },
     );
-    let acceleration = emitter.dispatched_function(
+    let acceleration = quad_emitter.dispatched_function(
         &FunctionSpec {
             signature: signature("elastic_acceleration", quote!(Result<[f64; 6], PoseError>)),
             doc: " The actual acceleration q̈ alone, as `elastic_evaluate` computes it (for integrators: neither the slider forces nor the tensions).",
@@ -83,6 +86,7 @@ pub fn functions(rig: &Rig, eq: &ElasticEquations, partials: &ElasticPartials, p
             }
         },
     );
+    let emitter = Emitter { quads: &no_quads, ..quad_emitter };
     let gradients: Vec<Expr> = eq.length_gradients.iter().flatten().copied().collect();
     let gradients_fn = emitter.function(
         &FunctionSpec {
