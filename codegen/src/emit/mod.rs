@@ -65,6 +65,7 @@ struct FunctionSpec {
     stores: Vec<(Expr, TokenStream)>,
 }
 
+#[derive(Clone)]
 struct Emitter<'a> {
     graph: &'a Graph,
     sources: HashMap<Expr, TokenStream>,
@@ -345,7 +346,11 @@ pub fn emit(
         },
     );
     let motion_roots: Vec<Expr> = s.iter().chain(&s_dot).chain(&s_ddot).copied().collect();
-    let motion = emitter.dispatched_function(
+    // Four lanes at a time where two matched pairs agree: the elastic step calls it at each of
+    // its stages. (`evaluate` so is 3% fewer instructions and no faster: measured, not kept.)
+    let motion_quads = crate::lanes::quad_equations_with(eq, &vec![Vec::new(); eq.chains.len()], pairing);
+    let motion_emitter = Emitter { quads: &motion_quads, ..emitter.clone() };
+    let motion = motion_emitter.dispatched_function(
         &FunctionSpec {
             signature: quote!(fn slider_motion(q: &[f64; 6], q_dot: &[f64; 6], q_ddot: &[f64; 6]) -> Result<SliderMotion, PoseError>),
             doc: " Slider positions, velocities and accelerations.",
