@@ -63,19 +63,21 @@ impl Lanes {
         Lanes { equations, pairing, derivatives, derivative_pairing, derivative_quads }
     }
 
-    /// Operations left: `evaluate`'s flops not paired plus its paired operations, and the same
-    /// for the derivatives less one for each quad (two paired operations in one).
+    /// Operations left in `evaluate` and in its derivatives (see [`operations_left`]).
     fn cost(&self) -> usize {
         let graph = &self.equations.graph;
-        let left = |roots: &[expr::Expr], pairing: &lanes::Pairing| {
-            let lanes = report::LaneCounts::of(graph, pairing);
-            (report::OpCounts::of(graph, roots).flops() + lanes.operations).saturating_sub(lanes.flops)
-        };
         let roots = self.equations.results();
         let all: Vec<expr::Expr> = roots.iter().copied().chain(self.derivatives.roots()).collect();
-        (left(&roots, &self.pairing) + left(&all, &self.derivative_pairing))
-            .saturating_sub(self.derivative_quads.quads.len())
+        operations_left(graph, &roots, &self.pairing, &lanes::Quads::default())
+            + operations_left(graph, &all, &self.derivative_pairing, &self.derivative_quads)
     }
+}
+
+/// Operations left in the code for `roots`: the flops not paired plus the paired operations,
+/// less one for each quad (two paired operations in one).
+fn operations_left(graph: &expr::Graph, roots: &[expr::Expr], pairing: &lanes::Pairing, quads: &lanes::Quads) -> usize {
+    let lanes = report::LaneCounts::of(graph, pairing);
+    (report::OpCounts::of(graph, roots).flops() + lanes.operations).saturating_sub(lanes.flops + quads.quads.len())
 }
 
 /// The equations to emit, their derivatives and their pairs and quads. With every number
@@ -99,10 +101,8 @@ fn equations_for_lanes(rig: &Rig) -> Lanes {
 fn elastic_for_lanes(rig: &Rig) -> elastic::ElasticEquations {
     let cost = |eq: &elastic::ElasticEquations| {
         let pairing = lanes::pair_chains(&eq.graph, &eq.chain_results);
-        let quads = lanes::pair_pairs(&eq.graph, &pairing, &eq.chain_results).quads.len();
-        let lanes = report::LaneCounts::of(&eq.graph, &pairing);
-        let flops = report::OpCounts::of(&eq.graph, &eq.first_stage()).flops();
-        (flops + lanes.operations).saturating_sub(lanes.flops + quads)
+        let quads = lanes::pair_pairs(&eq.graph, &pairing, &eq.chain_results);
+        operations_left(&eq.graph, &eq.first_stage(), &pairing, &quads)
     };
     let (folded, uniform) = (elastic::derive_elastic(rig), elastic::derive_elastic_for_lanes(rig));
     if cost(&uniform) < cost(&folded) {
